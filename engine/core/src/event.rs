@@ -1,0 +1,520 @@
+//! The log's vocabulary (DESIGN §3): every fact of a run is one [`Event`] in an [`Envelope`]
+//! `{seq, sim_time_ns}`. Events are past-tense facts proposed by `lfd-sim::decide` and folded by
+//! [`crate::reduce`]. This module owns the payload types and the channel map; it decides nothing.
+//!
+//! Bump [`SCHEMA_VERSION`] on any change to an encoded type (a field added, removed, reordered or
+//! retyped, a variant added anywhere but at the end of an enum).
+
+use serde::{Deserialize, Serialize};
+
+use crate::types::{ContactFeature, FailureReason, Joints, ObjectId, Skill, Vec3};
+
+/// Version of every encoded payload. A log of another version fails to load with a message
+/// naming both versions.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The envelope of every event.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Envelope {
+    /// Exactly the previous event's `seq + 1`; the first event (`RunStarted`) has seq 0.
+    pub seq: u64,
+    /// Simulated time; never decreases. MCAP `log_time` = `publish_time` = this.
+    pub sim_time_ns: u64,
+    pub event: Event,
+}
+
+/// Every fact of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Event {
+    RunStarted(RunStarted),
+    DemoStarted(DemoStarted),
+    DemoFramePerceived(DemoFramePerceived),
+    PikDetected(PikDetected),
+    SegmentClassified(SegmentClassified),
+    PolicyInferred(PolicyInferred),
+    ClustersAssigned(ClustersAssigned),
+    AttemptStarted(AttemptStarted),
+    SkillStarted(SkillStarted),
+    SkillCommanded(SkillCommanded),
+    WorldStepped(WorldStepped),
+    WrenchSampled(WrenchSampled),
+    ScenePerceived(ScenePerceived),
+    ObjectChanged(ObjectChanged),
+    SkillEnded(SkillEnded),
+    ActionAdded(ActionAdded),
+    AttemptEvaluated(AttemptEvaluated),
+    QUpdated(QUpdated),
+    RunFinished(RunFinished),
+}
+
+/// MCAP channels, one per row of DESIGN §3 (plus `/learn/cluster`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Channel {
+    Run,
+    DemoFrame,
+    InferPik,
+    InferSegment,
+    InferPolicy,
+    ExecSkill,
+    ExecCommand,
+    WorldStep,
+    SensorWrench,
+    SensorCamera,
+    WorldObject,
+    LearnCluster,
+    LearnAction,
+    LearnAttempt,
+    LearnQ,
+    Snapshot,
+}
+
+impl Channel {
+    /// Every channel, in registration order (fixes MCAP channel ids).
+    pub const ALL: [Channel; 16] = [
+        Channel::Run,
+        Channel::DemoFrame,
+        Channel::InferPik,
+        Channel::InferSegment,
+        Channel::InferPolicy,
+        Channel::ExecSkill,
+        Channel::ExecCommand,
+        Channel::WorldStep,
+        Channel::SensorWrench,
+        Channel::SensorCamera,
+        Channel::WorldObject,
+        Channel::LearnCluster,
+        Channel::LearnAction,
+        Channel::LearnAttempt,
+        Channel::LearnQ,
+        Channel::Snapshot,
+    ];
+
+    /// The MCAP topic.
+    pub fn topic(self) -> &'static str {
+        match self {
+            Channel::Run => "/run",
+            Channel::DemoFrame => "/demo/frame",
+            Channel::InferPik => "/infer/pik",
+            Channel::InferSegment => "/infer/segment",
+            Channel::InferPolicy => "/infer/policy",
+            Channel::ExecSkill => "/exec/skill",
+            Channel::ExecCommand => "/exec/command",
+            Channel::WorldStep => "/world/step",
+            Channel::SensorWrench => "/sensor/wrench",
+            Channel::SensorCamera => "/sensor/camera",
+            Channel::WorldObject => "/world/object",
+            Channel::LearnCluster => "/learn/cluster",
+            Channel::LearnAction => "/learn/action",
+            Channel::LearnAttempt => "/learn/attempt",
+            Channel::LearnQ => "/learn/q",
+            Channel::Snapshot => "/snapshot",
+        }
+    }
+
+    /// The channel of a topic name.
+    pub fn from_topic(topic: &str) -> Option<Channel> {
+        Channel::ALL.into_iter().find(|c| c.topic() == topic)
+    }
+
+    /// The schema name of the channel's messages: the Rust type they decode to.
+    pub fn schema_name(self) -> &'static str {
+        match self {
+            Channel::Snapshot => "lfd_log::Snapshot",
+            _ => "lfd_core::Envelope",
+        }
+    }
+}
+
+impl Event {
+    /// The channel this event is written to.
+    pub fn channel(&self) -> Channel {
+        match self {
+            Event::RunStarted(_) | Event::RunFinished(_) => Channel::Run,
+            Event::DemoStarted(_) | Event::DemoFramePerceived(_) => Channel::DemoFrame,
+            Event::PikDetected(_) => Channel::InferPik,
+            Event::SegmentClassified(_) => Channel::InferSegment,
+            Event::PolicyInferred(_) => Channel::InferPolicy,
+            Event::SkillStarted(_) | Event::SkillEnded(_) => Channel::ExecSkill,
+            Event::SkillCommanded(_) => Channel::ExecCommand,
+            Event::WorldStepped(_) => Channel::WorldStep,
+            Event::WrenchSampled(_) => Channel::SensorWrench,
+            Event::ScenePerceived(_) => Channel::SensorCamera,
+            Event::ObjectChanged(_) => Channel::WorldObject,
+            Event::ClustersAssigned(_) => Channel::LearnCluster,
+            Event::ActionAdded(_) => Channel::LearnAction,
+            Event::AttemptStarted(_) | Event::AttemptEvaluated(_) => Channel::LearnAttempt,
+            Event::QUpdated(_) => Channel::LearnQ,
+        }
+    }
+
+    /// The variant's name, for printing and error messages.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Event::RunStarted(_) => "RunStarted",
+            Event::DemoStarted(_) => "DemoStarted",
+            Event::DemoFramePerceived(_) => "DemoFramePerceived",
+            Event::PikDetected(_) => "PikDetected",
+            Event::SegmentClassified(_) => "SegmentClassified",
+            Event::PolicyInferred(_) => "PolicyInferred",
+            Event::ClustersAssigned(_) => "ClustersAssigned",
+            Event::AttemptStarted(_) => "AttemptStarted",
+            Event::SkillStarted(_) => "SkillStarted",
+            Event::SkillCommanded(_) => "SkillCommanded",
+            Event::WorldStepped(_) => "WorldStepped",
+            Event::WrenchSampled(_) => "WrenchSampled",
+            Event::ScenePerceived(_) => "ScenePerceived",
+            Event::ObjectChanged(_) => "ObjectChanged",
+            Event::SkillEnded(_) => "SkillEnded",
+            Event::ActionAdded(_) => "ActionAdded",
+            Event::AttemptEvaluated(_) => "AttemptEvaluated",
+            Event::QUpdated(_) => "QUpdated",
+            Event::RunFinished(_) => "RunFinished",
+        }
+    }
+}
+
+/// Seq 0: what run this is.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunStarted {
+    pub schema_version: u32,
+    pub engine_version: String,
+    /// SHA-256 of the model's sources (scenario, database, robot, skills, demo).
+    pub model_digest: [u8; 32],
+    pub seed: u64,
+    pub scenario_name: String,
+}
+
+/// Where a demonstration comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum DemoSource {
+    /// The scenario's demonstrator script, rendered through the Kinect model.
+    Synthetic,
+    /// A recorded CSV (path as written in the scenario).
+    Recorded { path: String },
+}
+
+/// The demonstration begins: how many frames follow and at what rate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoStarted {
+    pub source: DemoSource,
+    pub frame_count: u32,
+    /// Nominal frame rate (30 for the Kinect; a recording's own rate otherwise).
+    pub rate_hz: f64,
+}
+
+/// One tracked skeleton joint (Kinect v2 index 0..25 and camera-frame position).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkeletonJoint {
+    /// Kinect v2 `JointType` index (WristRight 10, HandRight 11, HandTipRight 23, ThumbRight 24).
+    pub joint: u8,
+    pub position_m: Vec3,
+}
+
+/// One object detection of a demonstration frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectDetection {
+    pub object: ObjectId,
+    pub centroid_m: Vec3,
+    /// The state label from the class's possible states (e.g. `unpeeled`, `peeled`); empty
+    /// when the source has no state (a recording without `state.<id>` columns).
+    pub state: String,
+    pub confidence: f64,
+}
+
+/// A demonstration frame as the Kinect (or the recording) gives it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoFramePerceived {
+    /// 0-based frame index.
+    pub frame: u32,
+    /// Time of the frame within the demonstration.
+    pub frame_time_ns: u64,
+    /// Tracked joints only; an untracked frame has none.
+    pub joints: Vec<SkeletonJoint>,
+    pub objects: Vec<ObjectDetection>,
+    /// Word position of the demo RNG stream after rendering this frame (0 for a recording).
+    pub rng_demo_word_pos: u128,
+}
+
+/// A physical interaction keypoint: a frame where ψ or φ flipped (after debouncing).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PikDetected {
+    /// 1-based; each is the previous + 1.
+    pub index: u32,
+    pub frame: u32,
+    pub frame_time_ns: u64,
+    pub feature: ContactFeature,
+    /// ψ: [the object]; φ: [the object, its nearest other object].
+    pub objects: Vec<ObjectId>,
+    pub new_value: bool,
+    /// Hand position (HandRight) at the keypoint.
+    pub hand_m: Vec3,
+    /// Every detected object's centroid at the keypoint.
+    pub object_positions_m: Vec<(ObjectId, Vec3)>,
+}
+
+/// A demonstration segment Θᵢ between keypoints, classified into an a-priori skill.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SegmentClassified {
+    /// 1-based.
+    pub index: u32,
+    pub frame_start: u32,
+    /// Inclusive.
+    pub frame_end: u32,
+    /// The object the hand interacts with (or, with κ = 0, the one of the next segment).
+    pub object: Option<ObjectId>,
+    pub psi: bool,
+    pub phi: bool,
+    /// u(Ẋ): the relative distance to the object grows (1) or not (0).
+    pub u_x: bool,
+    /// u(Ẏ): the hand's absolute vertical velocity is ≥ 0.
+    pub u_y: bool,
+    pub skill: Skill,
+    /// Xᵢ: hand position relative to the object's centroid, one sample per frame.
+    pub relative_trajectory_m: Vec<Vec3>,
+    /// The object's state at the segment's end, as seen in the demonstration.
+    pub end_state: String,
+}
+
+/// One step of the policy Π = [(Cᵢ, s*ᵢ, Θᵢ)].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyStep {
+    pub skill: Skill,
+    /// The object the skill acts on.
+    pub object: Option<ObjectId>,
+    /// s*ᵢ: the object's state expected after the skill.
+    pub goal_state: String,
+    /// Θᵢ: the demonstrated segment (None for an inserted transition).
+    pub segment: Option<u32>,
+    /// True when the step was inserted as a transition between two demonstrated classes.
+    pub transition: bool,
+}
+
+/// The inferred policy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PolicyInferred {
+    pub steps: Vec<PolicyStep>,
+    /// Where the task goal came from: the demonstration's states or the scenario's task context.
+    pub goal_from_task_context: bool,
+}
+
+/// The stiffness clusters (k-means, k = 2, over the database) and each class's assignment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClustersAssigned {
+    /// Cluster centroids in log10(Young's modulus / Pa), ascending.
+    pub centroids_log10_pa: Vec<f64>,
+    /// (class name, cluster index) for every produce class of the database, sorted by name.
+    pub assignments: Vec<(String, u8)>,
+    /// The Q-learning state space: the task class's possible states (row s of every table).
+    pub state_labels: Vec<String>,
+}
+
+/// How the learner chose the action of an attempt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ActionChoice {
+    /// The best action of the table (the first attempt uses the demonstrated calibration).
+    Exploit,
+    /// A new action was added and is tried.
+    ExploreNew,
+    /// A random existing action is retried.
+    ExploreRandom,
+    /// A method without learning (fixed force) or a fixed grid.
+    Fixed,
+}
+
+/// An attempt at the policy begins.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AttemptStarted {
+    /// 1-based over the whole run.
+    pub attempt: u32,
+    /// The vegetable (object) being worked on.
+    pub vegetable: ObjectId,
+    pub cluster: u8,
+    pub action: u32,
+    pub target_force_n: f64,
+    pub choice: ActionChoice,
+    /// Word position of the exploration RNG stream after the choice.
+    pub rng_explore_word_pos: u128,
+}
+
+/// Controller gains of a skill.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Gains {
+    pub k1: f64,
+    pub k2: f64,
+}
+
+/// A skill of the policy begins.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillStarted {
+    /// 1-based over the whole run.
+    pub skill_index: u32,
+    pub attempt: u32,
+    /// Index in the policy's steps (0-based).
+    pub policy_step: u32,
+    pub skill: Skill,
+    pub object: Option<ObjectId>,
+    pub target_force_n: f64,
+    pub gains: Gains,
+}
+
+/// One controller command (1 kHz).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillCommanded {
+    pub tau_nm: Joints,
+    pub desired_tool_in_world_m: Vec3,
+    pub desired_force_n: f64,
+    /// The feedback error f (joint space for trajectory skills).
+    pub error: Joints,
+    /// The low-passed f (controller memory: ḟ is differentiated from it).
+    pub error_filtered: Joints,
+    /// The low-passed normal-force error (controller memory of the force loop).
+    pub force_error_filtered_n: f64,
+    /// Index of the trajectory point being tracked.
+    pub waypoint: u32,
+}
+
+/// Ground truth after one world tick.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorldStepped {
+    pub q: Joints,
+    pub qd: Joints,
+    pub tau_applied_nm: Joints,
+    /// Contact force on the tool, world frame.
+    pub contact_force_n: Vec3,
+    pub normal_force_n: f64,
+    pub in_contact: bool,
+    pub blade_engaged: bool,
+    /// Tool tip position, world frame.
+    pub tool_in_world_m: Vec3,
+}
+
+/// The wrist F/T sensor as it reads (noisy).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WrenchSampled {
+    pub force_n: Vec3,
+    pub torque_nm: Vec3,
+    pub rng_sensor_word_pos: u128,
+}
+
+/// One object as the robot's camera sees it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectSeen {
+    pub object: ObjectId,
+    pub centroid_m: Vec3,
+    pub state: String,
+    /// Peeled fraction of the visible surface (cells facing the camera).
+    pub visible_peeled_fraction: f64,
+}
+
+/// The robot's camera (30 Hz during execution).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScenePerceived {
+    pub frame: u32,
+    pub objects: Vec<ObjectSeen>,
+    pub rng_sensor_word_pos: u128,
+}
+
+/// What changed on an object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum ObjectChange {
+    /// A vegetable individual is placed on the board with its drawn thresholds.
+    Spawned {
+        class: String,
+        position_m: Vec3,
+        yaw_rad: f64,
+        radius_m: f64,
+        length_m: f64,
+        engage_force_n: f64,
+        release_force_n: f64,
+        damage_force_n: f64,
+        /// Skin grid: cells along the axis × around the circumference.
+        axial_cells: u16,
+        angular_cells: u16,
+    },
+    /// Skin cells peeled (indices into the axial × angular grid).
+    CellsPeeled { cells: Vec<u32> },
+    /// Cells gouged by too much force.
+    CellsDamaged { cells: Vec<u32> },
+    /// The object is attached to the hand.
+    Grasped,
+    /// The object is detached from the hand.
+    Released { position_m: Vec3 },
+    /// The object is taken off the board (done with it).
+    Removed,
+}
+
+/// An object changed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectChanged {
+    pub object: ObjectId,
+    pub change: ObjectChange,
+}
+
+/// How a skill ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SkillOutcome {
+    GoalReached,
+    Failed(FailureReason),
+}
+
+/// A skill ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SkillEnded {
+    pub skill_index: u32,
+    pub outcome: SkillOutcome,
+    /// Ticks the skill ran.
+    pub ticks: u32,
+}
+
+/// A new action in a cluster's action set.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ActionAdded {
+    pub cluster: u8,
+    pub skill: Skill,
+    /// 0-based; each is the previous + 1 within the cluster.
+    pub action: u32,
+    pub target_force_n: f64,
+}
+
+/// The robot's self-evaluation of an attempt.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AttemptEvaluated {
+    pub attempt: u32,
+    pub vegetable: ObjectId,
+    pub action: u32,
+    pub goal_reached: bool,
+    pub reward: f64,
+    pub reason: Option<FailureReason>,
+    /// Visible peeled fraction gained by this attempt (camera).
+    pub peeled_fraction_gained: f64,
+    /// Force statistics while in contact (from the F/T sensor).
+    pub mean_normal_force_n: f64,
+    pub min_normal_force_n: f64,
+    pub max_normal_force_n: f64,
+    /// Fraction of the stroke's ticks with the blade engaged.
+    pub engaged_fraction: f64,
+    pub contact_losses: u32,
+}
+
+/// One Q-learning update.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct QUpdated {
+    pub cluster: u8,
+    pub s: u16,
+    pub a: u32,
+    pub r: f64,
+    pub s_next: u16,
+    pub alpha: f64,
+    pub gamma: f64,
+    /// Must equal the table's value before the update.
+    pub q_old: f64,
+    pub q_new: f64,
+}
+
+/// The run is over.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunFinished {
+    pub success: bool,
+    pub attempts: u32,
+    pub summary: String,
+}

@@ -1,0 +1,400 @@
+//! The pure reducer: folds one event into the State. It asserts the log's invariants (seq
+//! exactly +1, time never decreasing, indices consecutive, `q_old` equal to the table) and
+//! checks every invariant BEFORE it writes, so a rejected event leaves the State untouched.
+//! No physics, no RNG, no I/O, no clock, no decisions.
+
+use crate::event::*;
+use crate::scenario::Model;
+use crate::state::*;
+
+/// A broken invariant: the event (seq and name) and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("event seq {seq} ({event}): {message}")]
+pub struct ReduceError {
+    pub seq: u64,
+    pub event: &'static str,
+    pub message: String,
+}
+
+/// Folds `env` into `state`.
+pub fn reduce(model: &Model, state: &mut State, env: &Envelope) -> Result<(), ReduceError> {
+    let fail = |message: String| ReduceError { seq: env.seq, event: env.event.name(), message };
+    check_envelope(state, env).map_err(fail)?;
+    check_event(model, state, env).map_err(fail)?;
+    apply(state, env);
+    state.last_seq = Some(env.seq);
+    state.sim_time_ns = env.sim_time_ns;
+    Ok(())
+}
+
+fn check_envelope(state: &State, env: &Envelope) -> Result<(), String> {
+    if env.seq != state.next_seq() {
+        return Err(format!("seq must be {}, got {}", state.next_seq(), env.seq));
+    }
+    if env.sim_time_ns < state.sim_time_ns {
+        return Err(format!(
+            "sim_time_ns went back from {} to {}",
+            state.sim_time_ns, env.sim_time_ns
+        ));
+    }
+    let first = matches!(env.event, Event::RunStarted(_));
+    if first != (state.phase == Phase::Start) {
+        return Err(if first {
+            "RunStarted may only be the first event".into()
+        } else {
+            "the first event must be RunStarted".into()
+        });
+    }
+    if state.phase == Phase::Finished {
+        return Err("no event may follow RunFinished".into());
+    }
+    Ok(())
+}
+
+fn expect(cond: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
+    if cond {
+        Ok(())
+    } else {
+        Err(msg())
+    }
+}
+
+fn expect_phase(state: &State, phases: &[Phase]) -> Result<(), String> {
+    expect(phases.contains(&state.phase), || {
+        format!("not allowed in phase {:?} (allowed: {phases:?})", state.phase)
+    })
+}
+
+fn expect_rng(name: &str, old: u128, new: u128) -> Result<(), String> {
+    expect(new >= old, || format!("{name} RNG word position went back from {old} to {new}"))
+}
+
+fn object_state<'a>(state: &'a State, id: u16) -> Result<&'a ObjectState, String> {
+    state.objects.get(id as usize).ok_or_else(|| format!("no object {id} (the scene has {})", state.objects.len()))
+}
+
+fn check_event(model: &Model, state: &State, env: &Envelope) -> Result<(), String> {
+    match &env.event {
+        Event::RunStarted(r) => {
+            expect(r.schema_version == SCHEMA_VERSION, || {
+                format!("schema version {} but this build reads {SCHEMA_VERSION}", r.schema_version)
+            })?;
+            expect(r.model_digest == model.digest, || "model digest differs from the model's sources".into())
+        }
+        Event::DemoStarted(_) => {
+            expect_phase(state, &[Phase::Demo])?;
+            expect(state.demo.source.is_none(), || "the demonstration already started".into())
+        }
+        Event::DemoFramePerceived(f) => {
+            expect_phase(state, &[Phase::Demo])?;
+            expect(state.demo.source.is_some(), || "frame before DemoStarted".into())?;
+            expect(f.frame as usize == state.demo.frames.len(), || {
+                format!("frame must be {}, got {}", state.demo.frames.len(), f.frame)
+            })?;
+            expect(f.frame < state.demo.frame_count, || format!("frame {} past the announced {}", f.frame, state.demo.frame_count))?;
+            if let Some(last) = state.demo.frames.last() {
+                expect(f.frame_time_ns > last.frame_time_ns, || "frame time must increase".into())?;
+            }
+            for d in &f.objects {
+                object_state(state, d.object)?;
+            }
+            expect_rng("demo", state.rng.demo, f.rng_demo_word_pos)
+        }
+        Event::PikDetected(p) => {
+            expect_phase(state, &[Phase::Inference])?;
+            let next = state.inference.piks.len() as u32 + 1;
+            expect(p.index == next, || format!("PIK index must be {next}, got {}", p.index))?;
+            expect((p.frame as usize) < state.demo.frames.len(), || format!("PIK frame {} not in the demonstration", p.frame))?;
+            if let Some(last) = state.inference.piks.last() {
+                expect(p.frame >= last.frame, || "PIK frames must not go back".into())?;
+            }
+            Ok(())
+        }
+        Event::SegmentClassified(s) => {
+            expect_phase(state, &[Phase::Inference])?;
+            let next = state.inference.segments.len() as u32 + 1;
+            expect(s.index == next, || format!("segment index must be {next}, got {}", s.index))?;
+            expect(s.frame_start <= s.frame_end, || "segment ends before it starts".into())?;
+            if let Some(last) = state.inference.segments.last() {
+                expect(s.frame_start > last.frame_end, || "segments must not overlap".into())?;
+            }
+            Ok(())
+        }
+        Event::PolicyInferred(p) => {
+            expect_phase(state, &[Phase::Inference])?;
+            expect(state.inference.policy.is_none(), || "the policy was already inferred".into())?;
+            expect(!p.steps.is_empty(), || "an empty policy".into())?;
+            for step in &p.steps {
+                if let Some(seg) = step.segment {
+                    expect(seg >= 1 && seg as usize <= state.inference.segments.len(), || format!("policy names segment {seg}, which was not classified"))?;
+                }
+            }
+            Ok(())
+        }
+        Event::ClustersAssigned(c) => {
+            expect_phase(state, &[Phase::Execution])?;
+            expect(state.learner.clusters.is_none(), || "clusters already assigned".into())?;
+            expect(!c.centroids_log10_pa.is_empty(), || "no clusters".into())?;
+            expect(!c.state_labels.is_empty() && c.state_labels.len() <= u16::MAX as usize, || "the state space needs 1 to 65535 states".into())
+        }
+        Event::AttemptStarted(a) => {
+            expect_phase(state, &[Phase::Execution])?;
+            expect(state.exec.attempt.is_none(), || "an attempt is already running".into())?;
+            let next = state.exec.attempts_started + 1;
+            expect(a.attempt == next, || format!("attempt must be {next}, got {}", a.attempt))?;
+            let table = state.learner.tables.get(a.cluster as usize).ok_or_else(|| format!("no table for cluster {}", a.cluster))?;
+            expect((a.action as usize) < table.actions.len(), || format!("action {} not in cluster {}'s set of {}", a.action, a.cluster, table.actions.len()))?;
+            object_state(state, a.vegetable)?;
+            expect_rng("explore", state.rng.explore, a.rng_explore_word_pos)
+        }
+        Event::SkillStarted(s) => {
+            expect_phase(state, &[Phase::Execution])?;
+            expect(state.exec.skill.is_none(), || "a skill is already running".into())?;
+            let next = state.exec.skills_started + 1;
+            expect(s.skill_index == next, || format!("skill index must be {next}, got {}", s.skill_index))?;
+            let steps = state.inference.policy.as_ref().map_or(0, |p| p.steps.len());
+            expect((s.policy_step as usize) < steps, || format!("policy step {} of {steps}", s.policy_step))
+        }
+        Event::SkillCommanded(_) => {
+            expect_phase(state, &[Phase::Execution])?;
+            expect(state.exec.skill.is_some(), || "a command outside a skill".into())
+        }
+        Event::WorldStepped(w) => {
+            expect_phase(state, &[Phase::Execution])?;
+            expect(w.q.iter().chain(&w.qd).all(|v| v.is_finite()), || "non-finite joint state".into())
+        }
+        Event::WrenchSampled(w) => {
+            expect_phase(state, &[Phase::Execution])?;
+            expect_rng("sensor", state.rng.sensor, w.rng_sensor_word_pos)
+        }
+        Event::ScenePerceived(s) => {
+            expect_phase(state, &[Phase::Execution])?;
+            expect(s.frame == state.exec.camera_frames, || format!("camera frame must be {}, got {}", state.exec.camera_frames, s.frame))?;
+            for o in &s.objects {
+                object_state(state, o.object)?;
+            }
+            expect_rng("sensor", state.rng.sensor, s.rng_sensor_word_pos)
+        }
+        Event::ObjectChanged(c) => check_object_change(state, c),
+        Event::SkillEnded(e) => {
+            let cur = state.exec.skill.as_ref().ok_or("no skill is running")?;
+            expect(cur.skill_index == e.skill_index, || format!("ends skill {} but skill {} runs", e.skill_index, cur.skill_index))
+        }
+        Event::ActionAdded(a) => {
+            expect_phase(state, &[Phase::Execution])?;
+            let clusters = state.learner.clusters.as_ref().ok_or("action before the clusters")?;
+            expect((a.cluster as usize) < clusters.centroids_log10_pa.len(), || format!("no cluster {}", a.cluster))?;
+            let have = state.learner.tables.get(a.cluster as usize).map_or(0, |t| t.actions.len());
+            expect(a.action as usize == have, || format!("action id must be {have}, got {}", a.action))?;
+            expect(a.target_force_n.is_finite() && a.target_force_n > 0.0, || "target force must be > 0".into())
+        }
+        Event::AttemptEvaluated(a) => {
+            let cur = state.exec.attempt.as_ref().ok_or("no attempt is running")?;
+            expect(cur.attempt == a.attempt, || format!("evaluates attempt {} but attempt {} runs", a.attempt, cur.attempt))?;
+            expect(cur.action == a.action, || "evaluates another action than the attempt's".into())?;
+            expect(state.exec.skill.is_none(), || "a skill is still running".into())
+        }
+        Event::QUpdated(u) => {
+            let table = state.learner.tables.get(u.cluster as usize).ok_or_else(|| format!("no table for cluster {}", u.cluster))?;
+            let row = table.q.get(u.s as usize).ok_or_else(|| format!("no state {} in cluster {}", u.s, u.cluster))?;
+            expect(table.q.get(u.s_next as usize).is_some(), || format!("no state {} in cluster {}", u.s_next, u.cluster))?;
+            let cur = *row.get(u.a as usize).ok_or_else(|| format!("no action {} in cluster {}", u.a, u.cluster))?;
+            expect(cur.to_bits() == u.q_old.to_bits(), || format!("q_old {} but the table holds {cur}", u.q_old))?;
+            expect(u.q_new.is_finite(), || "q_new is not finite".into())
+        }
+        Event::RunFinished(_) => Ok(()),
+    }
+}
+
+fn check_object_change(state: &State, c: &ObjectChanged) -> Result<(), String> {
+    let obj = object_state(state, c.object)?;
+    let cells = |list: &[u32]| -> Result<(), String> {
+        let ind = obj.individual.as_ref().ok_or("cells changed on an object without skin")?;
+        for &i in list {
+            let v = ind.skin.get(i as usize).ok_or_else(|| format!("cell {i} outside the skin of {}", ind.skin.len()))?;
+            expect(*v == CELL_INTACT, || format!("cell {i} is not intact"))?;
+        }
+        Ok(())
+    };
+    match &c.change {
+        ObjectChange::Spawned { axial_cells, angular_cells, .. } => {
+            expect(obj.individual.is_none() && !obj.present, || "object already on the board".into())?;
+            expect(*axial_cells > 0 && *angular_cells > 0, || "empty skin grid".into())
+        }
+        ObjectChange::CellsPeeled { cells: l } | ObjectChange::CellsDamaged { cells: l } => cells(l),
+        ObjectChange::Grasped => expect(state.robot.grasped.is_none(), || "the hand already holds an object".into()),
+        ObjectChange::Released { .. } => expect(state.robot.grasped == Some(c.object), || "released an object the hand does not hold".into()),
+        ObjectChange::Removed => expect(obj.present, || "object is not present".into()),
+    }
+}
+
+fn apply(state: &mut State, env: &Envelope) {
+    match &env.event {
+        Event::RunStarted(r) => {
+            state.seed = r.seed;
+            state.phase = Phase::Demo;
+        }
+        Event::DemoStarted(d) => {
+            state.demo.source = Some(d.source.clone());
+            state.demo.frame_count = d.frame_count;
+            state.demo.rate_hz = d.rate_hz;
+            if d.frame_count == 0 {
+                state.phase = Phase::Inference;
+            }
+        }
+        Event::DemoFramePerceived(f) => {
+            state.rng.demo = f.rng_demo_word_pos;
+            state.demo.frames.push(DemoFrame {
+                frame_time_ns: f.frame_time_ns,
+                joints: f.joints.clone(),
+                objects: f.objects.clone(),
+            });
+            if state.demo.complete() {
+                state.phase = Phase::Inference;
+            }
+        }
+        Event::PikDetected(p) => state.inference.piks.push(p.clone()),
+        Event::SegmentClassified(s) => state.inference.segments.push(s.clone()),
+        Event::PolicyInferred(p) => {
+            state.inference.policy = Some(p.clone());
+            state.phase = Phase::Execution;
+        }
+        Event::ClustersAssigned(c) => {
+            let empty = QTable { actions: Vec::new(), q: vec![Vec::new(); c.state_labels.len()] };
+            state.learner.tables = vec![empty; c.centroids_log10_pa.len()];
+            state.learner.clusters = Some(c.clone());
+        }
+        Event::AttemptStarted(a) => {
+            state.rng.explore = a.rng_explore_word_pos;
+            state.exec.attempts_started = a.attempt;
+            state.exec.attempt = Some(a.clone());
+        }
+        Event::SkillStarted(s) => {
+            state.exec.skills_started = s.skill_index;
+            state.exec.skill = Some(s.clone());
+            state.exec.skill_ticks = 0;
+            state.exec.last_command = None;
+        }
+        Event::SkillCommanded(c) => {
+            state.exec.skill_ticks += 1;
+            state.exec.last_command = Some(c.clone());
+        }
+        Event::WorldStepped(w) => {
+            let r = &mut state.robot;
+            r.ticks += 1;
+            r.q = w.q;
+            r.qd = w.qd;
+            r.tau_applied_nm = w.tau_applied_nm;
+            r.tool_in_world_m = w.tool_in_world_m;
+            r.contact_force_n = w.contact_force_n;
+            r.normal_force_n = w.normal_force_n;
+            r.in_contact = w.in_contact;
+            r.blade_engaged = w.blade_engaged;
+            if let Some(id) = r.grasped {
+                state.objects[id as usize].position_m = w.tool_in_world_m;
+            }
+        }
+        Event::WrenchSampled(w) => {
+            state.rng.sensor = w.rng_sensor_word_pos;
+            state.robot.wrench_force_n = w.force_n;
+            state.robot.wrench_torque_nm = w.torque_nm;
+        }
+        Event::ScenePerceived(s) => {
+            state.rng.sensor = s.rng_sensor_word_pos;
+            state.exec.camera_frames += 1;
+            for o in &s.objects {
+                let obj = &mut state.objects[o.object as usize];
+                obj.seen_state = o.state.clone();
+                obj.seen_peeled_fraction = o.visible_peeled_fraction;
+            }
+        }
+        Event::ObjectChanged(c) => apply_object_change(state, c),
+        Event::SkillEnded(_) => {
+            state.exec.skill = None;
+            state.exec.last_command = None;
+        }
+        Event::ActionAdded(a) => {
+            let table = &mut state.learner.tables[a.cluster as usize];
+            table.actions.push(a.clone());
+            for row in &mut table.q {
+                row.push(0.0);
+            }
+        }
+        Event::AttemptEvaluated(a) => {
+            state.learner.attempts.push(a.clone());
+            state.exec.attempt = None;
+        }
+        Event::QUpdated(u) => {
+            state.learner.tables[u.cluster as usize].q[u.s as usize][u.a as usize] = u.q_new;
+            state.learner.q_updates += 1;
+        }
+        Event::RunFinished(f) => {
+            state.finished = Some(f.clone());
+            state.phase = Phase::Finished;
+        }
+    }
+}
+
+fn apply_object_change(state: &mut State, c: &ObjectChanged) {
+    let obj = &mut state.objects[c.object as usize];
+    match &c.change {
+        ObjectChange::Spawned {
+            class,
+            position_m,
+            yaw_rad,
+            radius_m,
+            length_m,
+            engage_force_n,
+            release_force_n,
+            damage_force_n,
+            axial_cells,
+            angular_cells,
+        } => {
+            obj.class = class.clone();
+            obj.position_m = *position_m;
+            obj.yaw_rad = *yaw_rad;
+            obj.present = true;
+            obj.individual = Some(Individual {
+                radius_m: *radius_m,
+                length_m: *length_m,
+                engage_force_n: *engage_force_n,
+                release_force_n: *release_force_n,
+                damage_force_n: *damage_force_n,
+                axial_cells: *axial_cells,
+                angular_cells: *angular_cells,
+                skin: vec![CELL_INTACT; *axial_cells as usize * *angular_cells as usize],
+                peeled_cells: 0,
+                damaged_cells: 0,
+            });
+        }
+        ObjectChange::CellsPeeled { cells } => {
+            if let Some(ind) = obj.individual.as_mut() {
+                for &i in cells {
+                    ind.skin[i as usize] = CELL_PEELED;
+                }
+                ind.peeled_cells += cells.len() as u32;
+            }
+        }
+        ObjectChange::CellsDamaged { cells } => {
+            if let Some(ind) = obj.individual.as_mut() {
+                for &i in cells {
+                    ind.skin[i as usize] = CELL_DAMAGED;
+                }
+                ind.damaged_cells += cells.len() as u32;
+            }
+        }
+        ObjectChange::Grasped => {
+            obj.attached_to_hand = true;
+            state.robot.grasped = Some(c.object);
+        }
+        ObjectChange::Released { position_m } => {
+            obj.attached_to_hand = false;
+            obj.position_m = *position_m;
+            state.robot.grasped = None;
+        }
+        ObjectChange::Removed => {
+            obj.present = false;
+            obj.attached_to_hand = false;
+        }
+    }
+}

@@ -1,0 +1,389 @@
+//! Scenario files and the immutable [`Model`] compiled from them (like MuJoCo's `mjModel`).
+//! A scenario names its other sources (object database, robot URDF, skill examples, an optional
+//! recorded demonstration); the caller reads them and hands the texts over as [`Sources`], so
+//! this module stays free of I/O. Every error names the file, the line and the field.
+
+pub mod demo;
+pub mod locate;
+pub mod objects;
+
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+use crate::types::{ObjectId, Vec3};
+pub use demo::DemoSpec;
+pub use objects::{ObjectClass, ObjectDatabase, ObjectKind};
+
+/// A scenario file (`scenarios/*.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioSpec {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// Default seed (overridden by `simulate --seed`).
+    pub seed: u64,
+    /// Paths relative to the scenario file.
+    pub database: String,
+    pub robot: String,
+    pub skills: String,
+    pub camera: CameraSpec,
+    pub objects: Vec<ObjectSpec>,
+    pub demo: DemoSpec,
+    pub task: TaskSpec,
+    #[serde(default)]
+    pub execution: ExecutionSpec,
+    #[serde(default)]
+    pub learning: LearningSpec,
+}
+
+/// The robot's camera (and the demonstration Kinect): where it is and what it looks at.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraSpec {
+    pub position_m: Vec3,
+    pub look_at_m: Vec3,
+}
+
+/// One object of the scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// Instance name (unique in the scenario).
+    pub id: String,
+    /// Class name in the object database.
+    pub class: String,
+    /// Centroid, world frame (the arm's root frame).
+    pub position_m: Vec3,
+    #[serde(default)]
+    pub yaw_rad: f64,
+}
+
+/// The task context: the goal state when the demonstration does not show one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    pub object: String,
+    pub goal_state: String,
+}
+
+/// Limits of execution (every loop is bounded).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ExecutionSpec {
+    pub skill_timeout_s: f64,
+    pub max_attempts: u32,
+    pub max_sim_time_s: f64,
+}
+
+impl Default for ExecutionSpec {
+    fn default() -> Self {
+        ExecutionSpec { skill_timeout_s: 10.0, max_attempts: 20, max_sim_time_s: 600.0 }
+    }
+}
+
+/// The learning method (DESIGN §8; issue: baselines on the same world).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// The paper's greedy-towards-skill-goal Q-learning over a growing action set.
+    Paper,
+    /// Plain ε-greedy Q-learning over a fixed force grid.
+    EpsilonGreedy,
+    /// A fixed force, no self-evaluation.
+    Fixed,
+    /// Ours: the next force from the force signature of the failed attempt.
+    Signature,
+}
+
+/// What a successful attempt must achieve (issue 5: credit only what the attempt achieved).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Credit {
+    /// A fresh strip on the same vegetable: the attempt's own visible peeled gain must reach
+    /// the goal threshold.
+    FreshStrip,
+    /// A fresh vegetable per attempt.
+    FreshVegetable,
+}
+
+/// Q-learning parameters (paper §III-D, §IV-D).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearningSpec {
+    pub method: Method,
+    pub alpha: f64,
+    pub gamma: f64,
+    pub epsilon: f64,
+    pub reward_success: f64,
+    pub reward_failure: f64,
+    pub first_force_n: f64,
+    pub force_step_n: f64,
+    pub credit: Credit,
+    /// Produce classes worked on in order (one individual each); empty: the task object only.
+    pub vegetables: Vec<String>,
+    /// The fixed force of `Method::Fixed`, and the grid of `Method::EpsilonGreedy`.
+    pub fixed_force_n: f64,
+    pub grid_n: Vec<f64>,
+}
+
+impl Default for LearningSpec {
+    fn default() -> Self {
+        LearningSpec {
+            method: Method::Paper,
+            alpha: 0.5,
+            gamma: 0.3,
+            epsilon: 0.2,
+            reward_success: 2.0,
+            reward_failure: -5.0,
+            first_force_n: 0.5,
+            force_step_n: 0.3,
+            credit: Credit::FreshStrip,
+            vegetables: Vec::new(),
+            fixed_force_n: 1.0,
+            grid_n: vec![0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0],
+        }
+    }
+}
+
+/// One named source text.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SourceFile {
+    /// The path as the scenario names it (the scenario itself: its path as given).
+    pub path: String,
+    pub text: String,
+}
+
+/// Every text a model is compiled from. A log attaches all of them, so it is self-contained.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Sources {
+    pub scenario: SourceFile,
+    pub database: SourceFile,
+    pub robot: SourceFile,
+    pub skills: SourceFile,
+    /// The recorded demonstration, when the scenario has one.
+    pub demo_csv: Option<SourceFile>,
+}
+
+impl Sources {
+    /// Every source in a fixed order (attachments, digest).
+    pub fn files(&self) -> Vec<&SourceFile> {
+        let mut v = vec![&self.scenario, &self.database, &self.robot, &self.skills];
+        v.extend(self.demo_csv.as_ref());
+        v
+    }
+
+    /// SHA-256 over every source's path and text, in order.
+    pub fn digest(&self) -> [u8; 32] {
+        let mut h = Sha256::new();
+        for f in self.files() {
+            h.update((f.path.len() as u64).to_le_bytes());
+            h.update(f.path.as_bytes());
+            h.update((f.text.len() as u64).to_le_bytes());
+            h.update(f.text.as_bytes());
+        }
+        h.finalize().into()
+    }
+}
+
+/// The paths a scenario refers to, read before the whole scenario is compiled.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct References {
+    pub database: String,
+    pub robot: String,
+    pub skills: String,
+    pub demo_csv: Option<String>,
+}
+
+/// A scenario problem, with the file, line and field where it is.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("{file}:{line}: {message}")]
+    Syntax { file: String, line: usize, message: String },
+    #[error("{file}:{line}: {field}: {message}")]
+    Invalid { file: String, line: usize, field: String, message: String },
+}
+
+impl ScenarioError {
+    /// An invalid field, located in `text` by its key path.
+    pub fn invalid(file: &str, text: &str, path: &[locate::Seg<'_>], message: String) -> Self {
+        ScenarioError::Invalid {
+            file: file.to_string(),
+            line: locate::line_of(text, path),
+            field: locate::render(path),
+            message,
+        }
+    }
+
+    /// A TOML syntax or type error from the `toml` crate.
+    pub fn from_toml(file: &str, text: &str, err: &toml::de::Error) -> Self {
+        let line = err.span().map(|s| locate::line_at(text, s.start)).unwrap_or(0);
+        ScenarioError::Syntax {
+            file: file.to_string(),
+            line,
+            message: err.message().trim_end().to_string(),
+        }
+    }
+}
+
+/// Reads the references of a scenario text (to find the files to load).
+pub fn references(path: &str, text: &str) -> Result<References, ScenarioError> {
+    let spec: ScenarioSpec =
+        toml::from_str(text).map_err(|e| ScenarioError::from_toml(path, text, &e))?;
+    Ok(References {
+        database: spec.database,
+        robot: spec.robot,
+        skills: spec.skills,
+        demo_csv: match spec.demo {
+            DemoSpec::Recorded { csv } => Some(csv),
+            DemoSpec::Synthetic(_) => None,
+        },
+    })
+}
+
+/// A scene object resolved against the database.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneObject {
+    pub id: ObjectId,
+    pub name: String,
+    pub class_name: String,
+    pub class: ObjectClass,
+    pub position_m: Vec3,
+    pub yaw_rad: f64,
+}
+
+/// The immutable model of one run: what the scenario and its sources say, validated.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    pub sources: Sources,
+    pub digest: [u8; 32],
+    pub seed: u64,
+    pub spec: ScenarioSpec,
+    pub database: ObjectDatabase,
+    pub objects: Vec<SceneObject>,
+    /// The object of the task context.
+    pub task_object: ObjectId,
+}
+
+impl Model {
+    /// Compiles and validates a model; `seed` overrides the scenario's default.
+    pub fn compile(sources: &Sources, seed: Option<u64>) -> Result<Model, ScenarioError> {
+        let sf = &sources.scenario;
+        let spec: ScenarioSpec =
+            toml::from_str(&sf.text).map_err(|e| ScenarioError::from_toml(&sf.path, &sf.text, &e))?;
+        let db = &sources.database;
+        let database: ObjectDatabase =
+            toml::from_str(&db.text).map_err(|e| ScenarioError::from_toml(&db.path, &db.text, &e))?;
+        if let Err((class, field, message)) = database.validate() {
+            use locate::Seg::Key;
+            return Err(ScenarioError::invalid(
+                &db.path,
+                &db.text,
+                &[Key("classes"), Key(&class), Key(field)],
+                message,
+            ));
+        }
+        let objects = resolve_objects(&spec, &database, sf)?;
+        let task_object = validate_task(&spec, &objects, sf)?;
+        validate_execution(&spec, sf)?;
+        Ok(Model {
+            sources: sources.clone(),
+            digest: sources.digest(),
+            seed: seed.unwrap_or(spec.seed),
+            spec,
+            database,
+            objects,
+            task_object,
+        })
+    }
+
+    /// The object of an instance name.
+    pub fn object_by_name(&self, name: &str) -> Option<&SceneObject> {
+        self.objects.iter().find(|o| o.name == name)
+    }
+
+    /// The scene object of an id.
+    pub fn object(&self, id: ObjectId) -> &SceneObject {
+        &self.objects[id as usize]
+    }
+}
+
+fn resolve_objects(
+    spec: &ScenarioSpec,
+    database: &ObjectDatabase,
+    sf: &SourceFile,
+) -> Result<Vec<SceneObject>, ScenarioError> {
+    use locate::Seg::{Index, Key};
+    if spec.objects.is_empty() {
+        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("objects")], "the scene needs at least one object".into()));
+    }
+    if spec.objects.len() > u16::MAX as usize {
+        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("objects")], "too many objects".into()));
+    }
+    let mut out: Vec<SceneObject> = Vec::with_capacity(spec.objects.len());
+    for (i, o) in spec.objects.iter().enumerate() {
+        let at = |field| [Key("objects"), Index(i), Key(field)];
+        let Some(class) = database.classes.get(&o.class) else {
+            let known: Vec<&str> = database.classes.keys().map(String::as_str).collect();
+            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("class"), format!("unknown object class `{}` (the database has: {})", o.class, known.join(", "))));
+        };
+        if out.iter().any(|p| p.name == o.id) {
+            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("id"), format!("duplicate object id `{}`", o.id)));
+        }
+        if o.position_m.iter().chain([&o.yaw_rad]).any(|v| !v.is_finite()) {
+            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("position_m"), "must be finite".into()));
+        }
+        let reach = o.position_m.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if reach > 3.0 {
+            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("position_m"), format!("{reach:.2} m from the robot's base: outside any workspace (≤ 3 m)")));
+        }
+        out.push(SceneObject {
+            id: i as ObjectId,
+            name: o.id.clone(),
+            class_name: o.class.clone(),
+            class: class.clone(),
+            position_m: o.position_m,
+            yaw_rad: o.yaw_rad,
+        });
+    }
+    Ok(out)
+}
+
+fn validate_task(spec: &ScenarioSpec, objects: &[SceneObject], sf: &SourceFile) -> Result<ObjectId, ScenarioError> {
+    use locate::Seg::Key;
+    let Some(obj) = objects.iter().find(|o| o.name == spec.task.object) else {
+        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("task"), Key("object")], format!("no object `{}` in the scene", spec.task.object)));
+    };
+    if !obj.class.has_state(&spec.task.goal_state) {
+        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("task"), Key("goal_state")], format!("`{}` is not a state of class `{}` (states: {})", spec.task.goal_state, obj.class_name, obj.class.states.join(", "))));
+    }
+    Ok(obj.id)
+}
+
+fn validate_execution(spec: &ScenarioSpec, sf: &SourceFile) -> Result<(), ScenarioError> {
+    use locate::Seg::Key;
+    let e = &spec.execution;
+    let checks: [(&str, &str, bool, String); 3] = [
+        ("execution", "skill_timeout_s", e.skill_timeout_s > 0.0 && e.skill_timeout_s <= 600.0, format!("must be in (0, 600], got {}", e.skill_timeout_s)),
+        ("execution", "max_attempts", (1..=1000).contains(&e.max_attempts), format!("must be in [1, 1000], got {}", e.max_attempts)),
+        ("execution", "max_sim_time_s", e.max_sim_time_s > 0.0 && e.max_sim_time_s <= 36_000.0, format!("must be in (0, 36000], got {}", e.max_sim_time_s)),
+    ];
+    for (table, field, ok, msg) in checks {
+        if !ok {
+            return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key(table), Key(field)], msg));
+        }
+    }
+    let l = &spec.learning;
+    let lchecks: [(&str, bool, String); 4] = [
+        ("alpha", l.alpha > 0.0 && l.alpha <= 1.0, format!("must be in (0, 1], got {}", l.alpha)),
+        ("gamma", (0.0..1.0).contains(&l.gamma), format!("must be in [0, 1), got {}", l.gamma)),
+        ("epsilon", (0.0..=1.0).contains(&l.epsilon), format!("must be in [0, 1], got {}", l.epsilon)),
+        ("force_step_n", l.force_step_n > 0.0, format!("must be > 0, got {}", l.force_step_n)),
+    ];
+    for (field, ok, msg) in lchecks {
+        if !ok {
+            return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("learning"), Key(field)], msg));
+        }
+    }
+    Ok(())
+}

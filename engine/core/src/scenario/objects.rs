@@ -1,0 +1,173 @@
+//! The object database (`scenarios/objects.toml`, paper §III-A): per class the shape,
+//! dimensions, mass, stiffness, toughness, friction, possible states and detection features.
+//! This module owns the schema and its validation; the values live in the TOML file, where
+//! every value that is not published is marked as an estimate with its reasoning.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// What an object is for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObjectKind {
+    Produce,
+    Tool,
+    Container,
+    Fixture,
+}
+
+/// Geometric primitive of a class. Produce is a capsule lying along its yaw axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    Capsule,
+    Sphere,
+    Box,
+    Cylinder,
+}
+
+/// Features the vision system uses to detect the class (synthetic detector: colour and size).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DetectionFeatures {
+    /// Mean colour of the unmodified surface, sRGB 0–255.
+    pub color_rgb: [u8; 3],
+    /// Colour of the changed surface (peeled flesh, filled content), sRGB 0–255.
+    #[serde(default)]
+    pub changed_color_rgb: Option<[u8; 3]>,
+    /// Characteristic size the detector matches, metres (largest extent).
+    pub size_m: f64,
+}
+
+/// One class of the database.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectClass {
+    pub kind: ObjectKind,
+    pub shape: Shape,
+    /// Capsule/sphere/cylinder radius.
+    #[serde(default)]
+    pub radius_m: f64,
+    /// Capsule/cylinder length (end to end) or box x extent.
+    #[serde(default)]
+    pub length_m: f64,
+    /// Box extents (x, y, z), for boxes.
+    #[serde(default)]
+    pub size_m: Option<[f64; 3]>,
+    pub mass_kg: f64,
+    /// Young's modulus of the flesh (produce), Pa.
+    #[serde(default)]
+    pub youngs_modulus_pa: Option<f64>,
+    #[serde(default)]
+    pub poisson_ratio: Option<f64>,
+    #[serde(default)]
+    pub density_kg_per_m3: Option<f64>,
+    /// Cutting (fracture) toughness of skin and flesh, J/m².
+    #[serde(default)]
+    pub toughness_j_per_m2: Option<f64>,
+    /// Blade–surface Coulomb friction coefficient.
+    #[serde(default)]
+    pub blade_friction: Option<f64>,
+    /// Surface–surface friction (against the board, the fingers).
+    pub friction: f64,
+    /// Hunt–Crossley damping c, s/m.
+    #[serde(default)]
+    pub hunt_crossley_damping_s_per_m: Option<f64>,
+    /// Skin thickness (produce), metres.
+    #[serde(default)]
+    pub skin_thickness_m: Option<f64>,
+    /// Relative spread (1σ) of the per-individual draw of the thresholds.
+    #[serde(default)]
+    pub individual_spread: Option<f64>,
+    /// Possible states; the first is the initial one.
+    pub states: Vec<String>,
+    pub detection: DetectionFeatures,
+    /// Field name → why this value is an estimate (values not listed are published; `sources`
+    /// says where from).
+    #[serde(default)]
+    pub estimated: BTreeMap<String, String>,
+    /// Where the published values come from.
+    #[serde(default)]
+    pub sources: Vec<String>,
+}
+
+impl ObjectClass {
+    /// The initial state label.
+    pub fn initial_state(&self) -> &str {
+        self.states.first().map(String::as_str).unwrap_or("")
+    }
+
+    /// Whether `state` is one of the class's possible states.
+    pub fn has_state(&self, state: &str) -> bool {
+        self.states.iter().any(|s| s == state)
+    }
+}
+
+/// The whole database: class name → class, sorted by name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDatabase {
+    pub classes: BTreeMap<String, ObjectClass>,
+}
+
+impl ObjectDatabase {
+    /// Checks physical plausibility; returns (class, field, message) of the first problem.
+    pub fn validate(&self) -> Result<(), (String, &'static str, String)> {
+        for (name, c) in &self.classes {
+            let bad = |field: &'static str, msg: String| Err((name.clone(), field, msg));
+            if c.mass_kg <= 0.0 || !c.mass_kg.is_finite() {
+                return bad("mass_kg", format!("must be > 0, got {}", c.mass_kg));
+            }
+            if !(0.0..=2.0).contains(&c.friction) {
+                return bad("friction", format!("must be in [0, 2], got {}", c.friction));
+            }
+            if c.states.is_empty() {
+                return bad("states", "needs at least one state".into());
+            }
+            match c.shape {
+                Shape::Capsule | Shape::Cylinder if c.radius_m <= 0.0 || c.length_m <= 0.0 => {
+                    return bad("radius_m", "a capsule needs radius_m > 0 and length_m > 0".into());
+                }
+                Shape::Capsule if c.length_m < 2.0 * c.radius_m => {
+                    return bad(
+                        "length_m",
+                        format!(
+                            "a capsule's length ({} m) must be at least its diameter ({} m)",
+                            c.length_m,
+                            2.0 * c.radius_m
+                        ),
+                    );
+                }
+                Shape::Sphere if c.radius_m <= 0.0 => {
+                    return bad("radius_m", "a sphere needs radius_m > 0".into());
+                }
+                Shape::Box if c.size_m.is_none_or(|s| s.iter().any(|v| *v <= 0.0)) => {
+                    return bad("size_m", "a box needs size_m = [x, y, z], all > 0".into());
+                }
+                _ => {}
+            }
+            if c.kind == ObjectKind::Produce {
+                for (field, v) in [
+                    ("youngs_modulus_pa", c.youngs_modulus_pa),
+                    ("toughness_j_per_m2", c.toughness_j_per_m2),
+                    ("blade_friction", c.blade_friction),
+                    ("poisson_ratio", c.poisson_ratio),
+                    ("skin_thickness_m", c.skin_thickness_m),
+                ] {
+                    match v {
+                        None => return bad(field, "produce needs this field".into()),
+                        Some(x) if x <= 0.0 || !x.is_finite() => {
+                            return bad(field, format!("must be > 0, got {x}"))
+                        }
+                        _ => {}
+                    }
+                }
+                if c.poisson_ratio.is_some_and(|p| p >= 0.5) {
+                    return bad("poisson_ratio", "must be < 0.5".into());
+                }
+            }
+        }
+        Ok(())
+    }
+}

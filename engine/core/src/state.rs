@@ -1,0 +1,219 @@
+//! [`State`]: everything a run needs for an exact continuation (like MuJoCo's `mjData`):
+//! the phase cursor, RNG stream positions, the perceived demonstration, the inference results,
+//! the robot, the objects and their skin, the controller memory, the executor and the learner.
+//! Only [`crate::reduce`] writes it. Scratch buffers of the simulator are not State.
+
+use serde::{Deserialize, Serialize};
+
+use crate::event::{
+    ActionAdded, AttemptEvaluated, AttemptStarted, ClustersAssigned, DemoSource, ObjectDetection,
+    PikDetected, PolicyInferred, RunFinished, SegmentClassified, SkillCommanded, SkillStarted,
+    SkeletonJoint,
+};
+use crate::scenario::{Model, ObjectKind};
+use crate::types::{Joints, ObjectId, Vec3};
+
+/// Where the run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Phase {
+    /// Nothing folded yet.
+    Start,
+    /// `RunStarted` folded; the demonstration is being perceived.
+    Demo,
+    /// Every demonstration frame is in; keypoints, segments and the policy follow.
+    Inference,
+    /// The policy is inferred; attempts run.
+    Execution,
+    /// `RunFinished` folded.
+    Finished,
+}
+
+/// Word positions of the ChaCha8 streams (one per purpose), so a resumed run draws the same.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RngPositions {
+    pub demo: u128,
+    pub sensor: u128,
+    pub explore: u128,
+}
+
+/// One perceived demonstration frame, as the inference reads it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DemoFrame {
+    pub frame_time_ns: u64,
+    pub joints: Vec<SkeletonJoint>,
+    pub objects: Vec<ObjectDetection>,
+}
+
+/// The demonstration as perceived so far.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct DemoState {
+    pub source: Option<DemoSource>,
+    pub frame_count: u32,
+    pub rate_hz: f64,
+    pub frames: Vec<DemoFrame>,
+}
+
+impl DemoState {
+    /// Every announced frame has been perceived.
+    pub fn complete(&self) -> bool {
+        self.source.is_some() && self.frames.len() as u64 == self.frame_count as u64
+    }
+}
+
+/// Keypoints, segments and the policy.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct InferenceState {
+    pub piks: Vec<PikDetected>,
+    pub segments: Vec<SegmentClassified>,
+    pub policy: Option<PolicyInferred>,
+}
+
+/// The arm, the hand and the wrist sensor.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct RobotState {
+    pub ticks: u64,
+    pub q: Joints,
+    pub qd: Joints,
+    pub tau_applied_nm: Joints,
+    pub tool_in_world_m: Vec3,
+    pub contact_force_n: Vec3,
+    pub normal_force_n: f64,
+    pub in_contact: bool,
+    pub blade_engaged: bool,
+    pub wrench_force_n: Vec3,
+    pub wrench_torque_nm: Vec3,
+    pub grasped: Option<ObjectId>,
+}
+
+/// Skin cell values.
+pub const CELL_INTACT: u8 = 0;
+pub const CELL_PEELED: u8 = 1;
+pub const CELL_DAMAGED: u8 = 2;
+
+/// A drawn individual of a produce class, on the board.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Individual {
+    pub radius_m: f64,
+    pub length_m: f64,
+    pub engage_force_n: f64,
+    pub release_force_n: f64,
+    pub damage_force_n: f64,
+    pub axial_cells: u16,
+    pub angular_cells: u16,
+    /// `axial × angular` cells, axial-major.
+    pub skin: Vec<u8>,
+    pub peeled_cells: u32,
+    pub damaged_cells: u32,
+}
+
+/// One object of the scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObjectState {
+    pub class: String,
+    pub position_m: Vec3,
+    pub yaw_rad: f64,
+    /// On the board (or in the hand); false once removed.
+    pub present: bool,
+    pub attached_to_hand: bool,
+    /// Produce only, once spawned.
+    pub individual: Option<Individual>,
+    /// What the robot's camera last saw.
+    pub seen_state: String,
+    pub seen_peeled_fraction: f64,
+}
+
+/// The executor's cursor.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ExecState {
+    pub attempt: Option<AttemptStarted>,
+    pub attempts_started: u32,
+    pub skills_started: u32,
+    pub skill: Option<SkillStarted>,
+    pub skill_ticks: u32,
+    pub last_command: Option<SkillCommanded>,
+    pub camera_frames: u32,
+}
+
+/// One cluster's action set and Q table.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct QTable {
+    pub actions: Vec<ActionAdded>,
+    /// `q[s][a]`; a row per state of the task object's class.
+    pub q: Vec<Vec<f64>>,
+}
+
+/// The learner.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LearnerState {
+    pub clusters: Option<ClustersAssigned>,
+    pub tables: Vec<QTable>,
+    pub attempts: Vec<AttemptEvaluated>,
+    pub q_updates: u32,
+}
+
+/// Everything a run needs to continue exactly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Seq of the last folded event (None before `RunStarted`).
+    pub last_seq: Option<u64>,
+    pub sim_time_ns: u64,
+    pub phase: Phase,
+    pub seed: u64,
+    pub rng: RngPositions,
+    pub demo: DemoState,
+    pub inference: InferenceState,
+    pub robot: RobotState,
+    pub objects: Vec<ObjectState>,
+    pub exec: ExecState,
+    pub learner: LearnerState,
+    pub finished: Option<RunFinished>,
+}
+
+impl State {
+    /// The state before the first event.
+    pub fn initial(model: &Model) -> State {
+        let objects = model
+            .objects
+            .iter()
+            .map(|o| ObjectState {
+                class: o.class_name.clone(),
+                position_m: o.position_m,
+                yaw_rad: o.yaw_rad,
+                present: o.class.kind != ObjectKind::Produce,
+                attached_to_hand: false,
+                individual: None,
+                seen_state: o.class.initial_state().to_string(),
+                seen_peeled_fraction: 0.0,
+            })
+            .collect();
+        State {
+            last_seq: None,
+            sim_time_ns: 0,
+            phase: Phase::Start,
+            seed: model.seed,
+            rng: RngPositions::default(),
+            demo: DemoState::default(),
+            inference: InferenceState::default(),
+            robot: RobotState::default(),
+            objects,
+            exec: ExecState::default(),
+            learner: LearnerState::default(),
+            finished: None,
+        }
+    }
+
+    /// `RunFinished` has been folded.
+    pub fn finished(&self) -> bool {
+        self.phase == Phase::Finished
+    }
+
+    /// The seq the next event must carry.
+    pub fn next_seq(&self) -> u64 {
+        self.last_seq.map_or(0, |s| s + 1)
+    }
+
+    /// The bincode bytes that define "bit-exact".
+    pub fn to_bytes(&self) -> Vec<u8> {
+        crate::codec::encode(self)
+    }
+}

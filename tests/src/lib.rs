@@ -1,0 +1,1 @@
+//! lfd-tests: shared helpers for the integration tests.

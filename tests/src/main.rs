@@ -1,0 +1,1 @@
+//! lfd integration tests: one binary, one module per topic.
