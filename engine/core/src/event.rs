@@ -518,3 +518,10 @@ pub struct RunFinished {
     pub attempts: u32,
     pub summary: String,
 }
+
+/// An event proposed by `decide`, before the driver gives it its seq.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Proposed {
+    pub sim_time_ns: u64,
+    pub event: Event,
+}

@@ -10,7 +10,7 @@ pub mod scenario;
 pub mod state;
 pub mod types;
 
-pub use event::{Channel, Envelope, Event, SCHEMA_VERSION};
+pub use event::{Channel, Envelope, Event, Proposed, SCHEMA_VERSION};
 pub use marker::{Marker, MarkerError};
 pub use reduce::{reduce, ReduceError};
 pub use scenario::{Model, ScenarioError, Sources};

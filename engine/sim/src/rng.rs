@@ -1,0 +1,112 @@
+//! The named random streams of a run (DESIGN §6): one ChaCha8 stream per purpose, seeded from
+//! the run seed, positioned by a word position that lives in State, so a resumed run draws the
+//! same numbers. Floats are mapped by our own code (no distribution crate), Gaussians by
+//! Box–Muller on libm. This module owns the mapping; it never stores a position itself.
+
+use rand_chacha::ChaCha8Rng;
+use rand_core::{RngCore, SeedableRng};
+
+/// The purpose of a stream; the value is the ChaCha stream id.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stream {
+    /// Demonstration rendering (Kinect noise, dropouts) and per-run demonstrator variation.
+    Demo = 1,
+    /// Sensors during execution (F/T noise, camera) and per-individual vegetable draws.
+    Sensor = 2,
+    /// The learner's exploration.
+    Explore = 3,
+}
+
+/// A stream positioned at a word.
+#[derive(Debug, Clone)]
+pub struct StreamRng {
+    rng: ChaCha8Rng,
+}
+
+impl StreamRng {
+    /// The stream `stream` of run `seed`, at `word_pos`.
+    pub fn at(seed: u64, stream: Stream, word_pos: u128) -> StreamRng {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(stream as u64);
+        rng.set_word_pos(word_pos);
+        StreamRng { rng }
+    }
+
+    /// The position to store in the event that used the stream.
+    pub fn word_pos(&self) -> u128 {
+        self.rng.get_word_pos()
+    }
+
+    /// Uniform in [0, 1) with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+
+    /// Uniform in [lo, hi).
+    pub fn uniform_in(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+
+    /// Standard normal by Box–Muller (one value per two uniforms; the pair's second is dropped
+    /// so that the stream position alone defines the next value).
+    pub fn gaussian(&mut self) -> f64 {
+        let u1 = 1.0 - self.uniform(); // (0, 1]: log is finite
+        let u2 = self.uniform();
+        libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * core::f64::consts::PI * u2)
+    }
+
+    /// Normal with a standard deviation, clipped to ±`clip` standard deviations.
+    pub fn gaussian_clipped(&mut self, sigma: f64, clip: f64) -> f64 {
+        (self.gaussian().clamp(-clip, clip)) * sigma
+    }
+
+    /// Uniform integer in [0, n) (n > 0), by rejection so it is unbiased.
+    pub fn below(&mut self, n: u32) -> u32 {
+        assert!(n > 0, "below(0)");
+        let zone = u32::MAX - (u32::MAX % n);
+        loop {
+            let v = self.rng.next_u32();
+            if v < zone {
+                return v % n;
+            }
+        }
+    }
+
+    /// True with probability p.
+    pub fn chance(&mut self, p: f64) -> bool {
+        self.uniform() < p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn position_reproduces_the_stream() {
+        let mut a = StreamRng::at(7, Stream::Sensor, 0);
+        let _ = a.gaussian();
+        let pos = a.word_pos();
+        let next = a.uniform();
+        let mut b = StreamRng::at(7, Stream::Sensor, pos);
+        assert_eq!(b.uniform().to_bits(), next.to_bits());
+    }
+
+    #[test]
+    fn streams_differ() {
+        let mut a = StreamRng::at(7, Stream::Demo, 0);
+        let mut b = StreamRng::at(7, Stream::Explore, 0);
+        assert_ne!(a.uniform().to_bits(), b.uniform().to_bits());
+    }
+
+    #[test]
+    fn gaussian_has_unit_variance() {
+        let mut r = StreamRng::at(1, Stream::Sensor, 0);
+        let n = 20_000;
+        let xs: Vec<f64> = (0..n).map(|_| r.gaussian()).collect();
+        let mean = xs.iter().sum::<f64>() / n as f64;
+        let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n as f64;
+        assert!(mean.abs() < 0.03, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.05, "variance {var}");
+    }
+}
