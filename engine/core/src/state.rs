@@ -194,7 +194,7 @@ impl State {
             rng: RngPositions::default(),
             demo: DemoState::default(),
             inference: InferenceState::default(),
-            robot: RobotState::default(),
+            robot: RobotState { q: model.spec.execution.home_q, ..RobotState::default() },
             objects,
             exec: ExecState::default(),
             learner: LearnerState::default(),

@@ -74,11 +74,19 @@ pub struct ExecutionSpec {
     pub skill_timeout_s: f64,
     pub max_attempts: u32,
     pub max_sim_time_s: f64,
+    /// The arm's configuration when execution starts (rad), inside the joint limits.
+    pub home_q: crate::types::Joints,
 }
 
 impl Default for ExecutionSpec {
     fn default() -> Self {
-        ExecutionSpec { skill_timeout_s: 10.0, max_attempts: 20, max_sim_time_s: 600.0 }
+        ExecutionSpec {
+            skill_timeout_s: 10.0,
+            max_attempts: 20,
+            max_sim_time_s: 600.0,
+            // Baxter's "neutral" pose (Rethink SDK tuck/untuck), hand above the table.
+            home_q: [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0],
+        }
     }
 }
 
