@@ -434,7 +434,8 @@ impl ArticulatedInertia {
         let mut m = Matrix6::zeros();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.a);
         m.fixed_view_mut::<3, 3>(0, 3).copy_from(&self.b);
-        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&self.b.transpose());
+        m.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&self.b.transpose());
         m.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.c);
         m
     }
@@ -494,7 +495,8 @@ mod tests {
         let mut m = Matrix6::zeros();
         let w = v.ang.cross_matrix();
         m.fixed_view_mut::<3, 3>(0, 0).copy_from(&w);
-        m.fixed_view_mut::<3, 3>(3, 0).copy_from(&v.lin.cross_matrix());
+        m.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&v.lin.cross_matrix());
         m.fixed_view_mut::<3, 3>(3, 3).copy_from(&w);
         m
     }
@@ -544,11 +546,15 @@ mod tests {
         let expected = xm.transpose() * body.to_matrix6() * xm;
         let rigid = body.to_parent(&x.rotation_of_b_in_a(), &x.r).to_matrix6();
         assert!((rigid - expected).amax() < 1e-13);
-        let art = ArticulatedInertia::from_rigid(&body).to_parent(&x).to_matrix6();
+        let art = ArticulatedInertia::from_rigid(&body)
+            .to_parent(&x)
+            .to_matrix6();
         assert!((art - expected).amax() < 1e-13);
         let m = Motion::new(Vector3::new(0.1, 0.2, -0.3), Vector3::new(1.0, -1.0, 0.5));
         let f1 = body.mul_motion(&m).to_vector6();
-        let f2 = ArticulatedInertia::from_rigid(&body).mul_motion(&m).to_vector6();
+        let f2 = ArticulatedInertia::from_rigid(&body)
+            .mul_motion(&m)
+            .to_vector6();
         assert!((f1 - body.to_matrix6() * m.to_vector6()).amax() < 1e-14);
         assert!((f1 - f2).amax() < 1e-14);
     }

@@ -1,0 +1,110 @@
+//! Forward kinematics and the geometric Jacobian of an [`ArmModel`]. It owns body and tip poses
+//! in the root frame and the 6×DOF Jacobian at a point on the tip link. It must not do dynamics,
+//! must not allocate, must not use `Dyn` matrices, and must not call std transcendentals (joint
+//! rotations use `libm` half-angle sin/cos through the model).
+//!
+//! Poses are `Isometry3` (unit quaternion + translation) of a body/link frame in the URDF root
+//! frame. The Jacobian maps q̇ to `[v_p; ω]`: rows 0–2 the linear velocity of the point, rows 3–5
+//! the angular velocity of the tip, both in the root frame (linear rows first).
+
+use nalgebra::{Isometry3, Vector3};
+
+use super::chain::{ArmModel, DOF};
+use super::Jacobian;
+
+impl ArmModel {
+    /// The pose of every body (the child link of each movable joint) in the root frame.
+    pub fn fk_all(&self, q: &[f64; DOF]) -> [Isometry3<f64>; DOF] {
+        let mut out = [Isometry3::identity(); DOF];
+        let mut parent = Isometry3::identity();
+        for (i, pose) in out.iter_mut().enumerate() {
+            let j = &self.joints[i];
+            let mut p = parent * j.origin;
+            p.rotation *= j.joint_quaternion(q[i]);
+            *pose = p;
+            parent = p;
+        }
+        out
+    }
+
+    /// The pose of the tip link's frame in the root frame.
+    pub fn fk_tip(&self, q: &[f64; DOF]) -> Isometry3<f64> {
+        self.fk_all(q)[DOF - 1] * self.tip_offset
+    }
+
+    /// The geometric Jacobian at `point_in_tip` (m, tip-link frame): `[v; ω] = J q̇`, linear rows
+    /// first, in the root frame.
+    pub fn jacobian(&self, q: &[f64; DOF], point_in_tip: &Vector3<f64>) -> Jacobian {
+        let poses = self.fk_all(q);
+        let tip = poses[DOF - 1] * self.tip_offset;
+        let p = tip.transform_point(&(*point_in_tip).into()).coords;
+        let mut jac = Jacobian::zeros();
+        for (i, pose) in poses.iter().enumerate() {
+            let z = pose.rotation.transform_vector(&self.joints[i].axis);
+            let lin = z.cross(&(p - pose.translation.vector));
+            jac[(0, i)] = lin.x;
+            jac[(1, i)] = lin.y;
+            jac[(2, i)] = lin.z;
+            jac[(3, i)] = z.x;
+            jac[(4, i)] = z.y;
+            jac[(5, i)] = z.z;
+        }
+        jac
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::test_support::{baxter, Lcg};
+
+    #[test]
+    #[allow(clippy::approx_constant)] // −0.7854 is the URDF's mount yaw, not −π/4
+    fn tip_at_zero_matches_the_urdf_offsets() {
+        let m = baxter();
+        let q = [0.0; DOF];
+        let tip = m.fk_tip(&q);
+        // With every joint at zero Baxter's arm points straight out along the mount's x axis
+        // (yaw −0.7854 from the torso): the x offsets add up to the reach, and the elbow (0.069)
+        // and wrist (0.01) offsets lower the hand below the shoulder.
+        let reach = 0.055695 + 0.069 + 0.102 + 0.26242 + 0.10359 + 0.2707 + 0.115975 + 0.11355;
+        let z = 0.118588 + 0.011038 + 0.27035 - 0.069 - 0.01;
+        let (s, c) = (libm::sin(-0.7854), libm::cos(-0.7854));
+        let expect = Vector3::new(0.024645 + reach * c, -0.219645 + reach * s, z);
+        assert!(
+            (tip.translation.vector - expect).norm() < 1e-12,
+            "{}",
+            tip.translation.vector
+        );
+        // The hand's z axis points along the arm.
+        let zt = tip.rotation * Vector3::z();
+        assert!((zt - Vector3::new(c, s, 0.0)).norm() < 1e-12, "{zt}");
+    }
+
+    #[test]
+    fn jacobian_matches_finite_differences() {
+        let m = baxter();
+        let mut rng = Lcg::new(7);
+        let point = Vector3::new(0.01, -0.02, 0.05);
+        for _ in 0..10 {
+            let q = rng.q(&m);
+            let jac = m.jacobian(&q, &point);
+            let h = 1e-6;
+            for i in 0..DOF {
+                let (mut qp, mut qm) = (q, q);
+                qp[i] += h;
+                qm[i] -= h;
+                let (tp, tm) = (m.fk_tip(&qp), m.fk_tip(&qm));
+                let pp = tp.transform_point(&point.into()).coords;
+                let pm = tm.transform_point(&point.into()).coords;
+                let dv = (pp - pm) / (2.0 * h);
+                let dr = tp.rotation * tm.rotation.inverse();
+                let dw = dr.scaled_axis() / (2.0 * h);
+                for r in 0..3 {
+                    assert!((jac[(r, i)] - dv[r]).abs() < 1e-8, "lin {r} {i}");
+                    assert!((jac[(r + 3, i)] - dw[r]).abs() < 1e-8, "ang {r} {i}");
+                }
+            }
+        }
+    }
+}
