@@ -306,6 +306,8 @@ pub struct ClustersAssigned {
     pub assignments: Vec<(String, u8)>,
     /// The Q-learning state space: the task class's possible states (row s of every table).
     pub state_labels: Vec<String>,
+    /// k-means iterations until the assignment stopped changing.
+    pub iterations: u32,
 }
 
 /// How the learner chose the action of an attempt.
@@ -328,19 +330,32 @@ pub struct AttemptStarted {
     pub attempt: u32,
     /// The vegetable (object) being worked on.
     pub vegetable: ObjectId,
+    /// 0-based position of the vegetable in the run's sequence (`learning.vegetables`).
+    pub vegetable_index: u32,
+    /// 1-based attempt on this vegetable individual (the fresh strip's number under
+    /// `Credit::FreshStrip`).
+    pub vegetable_attempt: u32,
     pub cluster: u8,
     pub action: u32,
     pub target_force_n: f64,
     pub choice: ActionChoice,
+    /// The Q-learning state s of the attempt (index into `ClustersAssigned::state_labels`).
+    pub s: u16,
     /// Word position of the exploration RNG stream after the choice.
     pub rng_explore_word_pos: u128,
 }
 
-/// Controller gains of a skill.
+/// Controller gains of a skill: eq. (1) `x_{t+1} = x_t + k1(f + k2·ḟ)` for positional skills
+/// (k1 per tick, k2 in s), eq. (2) `τ = JᵀF_d + K1(f + K2·ḟ)` for force skills (k1 = K1 in
+/// N·m/rad, scaled per joint by the arm's effort limits; k2 = K2 in s); `k_force` is the gain of
+/// the normal-force error (N of extra command per N of error), `tau_filter_s` the time constant
+/// of the low-pass on f before it is differentiated.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Gains {
     pub k1: f64,
     pub k2: f64,
+    pub k_force: f64,
+    pub filter_tau_s: f64,
 }
 
 /// A skill of the policy begins.
@@ -355,6 +370,27 @@ pub struct SkillStarted {
     pub object: Option<ObjectId>,
     pub target_force_n: f64,
     pub gains: Gains,
+    /// True for a skill the executor appends after the policy (the closing retract); then
+    /// `policy_step` names the step it follows.
+    pub appended: bool,
+    /// Where the robot's camera last saw the skill's object (the re-anchoring reference of the
+    /// skill's relative trajectory); the tool position when the skill has no object or the
+    /// camera has not seen it yet.
+    pub anchor_m: Vec3,
+    /// The commanded tool position when the skill starts (eq. 1's x_0).
+    pub start_tool_m: Vec3,
+    /// The joint configuration when the skill starts (its tool orientation is the one a skill
+    /// without a surface to orient to holds).
+    pub start_q: Joints,
+    /// The skill's gross motion, a minimum-jerk move of the joint set-point to this
+    /// configuration (the approach: an IK solution above its goal, solved from the home
+    /// configuration; the closing retract: home); None when the skill has none.
+    pub transfer_q: Option<Joints>,
+    /// Visible peeled fraction of the object as the camera last saw it, at the skill's start.
+    pub seen_peeled_fraction: f64,
+    /// The world's truth of the same (for the evaluation's `goal_reached_true`; no controller
+    /// reads it).
+    pub true_peeled_fraction: f64,
 }
 
 /// One controller command (1 kHz).
@@ -362,6 +398,7 @@ pub struct SkillStarted {
 pub struct SkillCommanded {
     pub tau_nm: Joints,
     pub desired_tool_in_world_m: Vec3,
+    /// The commanded contact force F_d.
     pub desired_force_n: f64,
     /// The feedback error f (joint space for trajectory skills).
     pub error: Joints,
@@ -371,6 +408,58 @@ pub struct SkillCommanded {
     pub force_error_filtered_n: f64,
     /// Index of the trajectory point being tracked.
     pub waypoint: u32,
+    /// The skill's phase (controller memory): the approach 0 = joint transfer, 1 = fine reach;
+    /// the closing retract 0 = lift, 1 = joint transfer home; other skills 0.
+    pub phase: u8,
+    /// When (skill tick) and from where (joint set-point) the current phase started.
+    pub phase_start_tick: u32,
+    pub phase_start_q: Joints,
+    /// The joint set-point from damped-least-squares IK (controller memory).
+    pub desired_q: Joints,
+    /// The hand command: true = close (grasp), false = open.
+    pub hand_closed: bool,
+    /// The normal contact force the controller read from the wrist F/T (tool gravity removed).
+    pub measured_normal_force_n: f64,
+    /// The tangential force magnitude the controller read from the wrist F/T.
+    pub measured_tangential_force_n: f64,
+    /// Contact as the controller senses it from the F/T (normal force above the contact
+    /// threshold, with hysteresis).
+    pub sensed_contact: bool,
+    /// Blade engagement as the controller senses it: tangential force above the Coulomb part
+    /// by at least half the class's cutting resistance `G_c·w`.
+    pub sensed_engaged: bool,
+    /// Velocity of the F/T payload's centre of mass from the encoders (world, m/s): the next
+    /// tick's F/T reading is compensated for the payload's acceleration with it.
+    pub payload_velocity_m_per_s: Vec3,
+    /// The stroke's steady phase (after the force ramp, while the trajectory still moves):
+    /// the attempt's force statistics are taken over these commands.
+    pub steady: bool,
+    /// The tool slides along the surface (tangential speed from the encoders above 5 mm/s):
+    /// only then does the tangential force tell engagement.
+    pub sliding: bool,
+    /// Consecutive commands without sensed contact since the skill's first contact (the
+    /// contact-loss timer of the force skills).
+    pub no_contact_ticks: u32,
+    /// The controller's running estimate of where the skill's object is, from the robot's
+    /// camera frames (controller memory; the re-anchoring reference).
+    pub anchor: Option<AnchorEstimate>,
+}
+
+/// The executor's estimate of an object's position from the robot's camera: the running mean
+/// of the centroids it saw (an exponential mean after [`AnchorEstimate::MAX_FRAMES`] frames).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct AnchorEstimate {
+    pub object: ObjectId,
+    pub position_m: Vec3,
+    /// Camera frames averaged (capped at `MAX_FRAMES`).
+    pub frames: u32,
+    /// The camera frame count when the estimate last took a frame.
+    pub camera_frame: u32,
+}
+
+impl AnchorEstimate {
+    /// The running mean becomes an exponential mean with weight 1/MAX_FRAMES from here on.
+    pub const MAX_FRAMES: u32 = 30;
 }
 
 /// Ground truth after one world tick.
@@ -386,6 +475,18 @@ pub struct WorldStepped {
     pub blade_engaged: bool,
     /// Tool tip position, world frame.
     pub tool_in_world_m: Vec3,
+    /// The produce object the tool touches (None without produce contact).
+    pub contact_object: Option<ObjectId>,
+    /// Centroid of the held object, world frame (the tool position when nothing is held).
+    pub held_object_in_world_m: Vec3,
+    /// Barrett BH-282 finger closure angles F1 F2 F3 (rad; 0 = open).
+    pub finger_rad: [f64; 3],
+    /// Tactile forces, 3 fingers × 3 cells (proximal, middle, distal), N.
+    pub tactile_n: [f64; 9],
+    /// Twist of the hand frame after the step (world): its origin's velocity and its angular
+    /// velocity (the F/T's inertial term of the next tick differentiates it).
+    pub hand_velocity_m_per_s: Vec3,
+    pub hand_angular_velocity_rad_per_s: Vec3,
 }
 
 /// The wrist F/T sensor as it reads (noisy).
@@ -430,13 +531,15 @@ pub enum ObjectChange {
         /// Skin grid: cells along the axis × around the circumference.
         axial_cells: u16,
         angular_cells: u16,
+        /// Word position of the sensor RNG stream after the individual's draw.
+        rng_sensor_word_pos: u128,
     },
     /// Skin cells peeled (indices into the axial × angular grid).
     CellsPeeled { cells: Vec<u32> },
     /// Cells gouged by too much force.
     CellsDamaged { cells: Vec<u32> },
-    /// The object is attached to the hand.
-    Grasped,
+    /// The object is attached to the hand, its centroid at `in_hand_m` in the hand frame.
+    Grasped { in_hand_m: Vec3 },
     /// The object is detached from the hand.
     Released { position_m: Vec3 },
     /// The object is taken off the board (done with it).
@@ -481,19 +584,44 @@ pub struct ActionAdded {
 pub struct AttemptEvaluated {
     pub attempt: u32,
     pub vegetable: ObjectId,
+    /// 0-based position of the vegetable in the run's sequence.
+    pub vegetable_index: u32,
+    pub cluster: u8,
     pub action: u32,
+    pub target_force_n: f64,
+    /// The robot's verdict (camera, credited gain) — or the world's truth for `Method::Fixed`,
+    /// which has no self-evaluation.
     pub goal_reached: bool,
+    /// The world's truth: the attempt's true visible peeled gain reached the goal threshold.
+    pub goal_reached_true: bool,
     pub reward: f64,
     pub reason: Option<FailureReason>,
     /// Visible peeled fraction gained by this attempt (camera).
     pub peeled_fraction_gained: f64,
-    /// Force statistics while in contact (from the F/T sensor).
+    /// Force statistics while in contact during the stroke (from the F/T sensor); 0 when the
+    /// stroke never sensed contact.
     pub mean_normal_force_n: f64,
     pub min_normal_force_n: f64,
     pub max_normal_force_n: f64,
-    /// Fraction of the stroke's ticks with the blade engaged.
+    pub std_normal_force_n: f64,
+    /// Fraction of the stroke's ticks in (sensed) contact.
+    pub contact_fraction: f64,
+    /// Fraction of the stroke's sliding contact ticks with the blade engaged (sensed from the
+    /// F/T).
     pub engaged_fraction: f64,
     pub contact_losses: u32,
+    /// Ticks of the stroke (the contact skill).
+    pub stroke_ticks: u32,
+    /// The robot saw gouged flesh (the camera's `damaged` label) or felt it (the F/T sensed the
+    /// blade cutting along the stroke yet nothing peeled); the world's truth for
+    /// `Method::Fixed`.
+    pub damage_seen: bool,
+    /// The world's truth: the individual has gouged cells.
+    pub damaged_true: bool,
+    /// The Q-learning transition's s' (index into the state labels).
+    pub s_next: u16,
+    /// The executor moves on to the next vegetable (goal reached or this one's limit hit).
+    pub vegetable_done: bool,
 }
 
 /// One Q-learning update.
@@ -516,6 +644,9 @@ pub struct QUpdated {
 pub struct RunFinished {
     pub success: bool,
     pub attempts: u32,
+    /// Vegetables worked on, and how many of them reached the goal.
+    pub vegetables: u32,
+    pub vegetables_succeeded: u32,
     pub summary: String,
 }
 

@@ -5,7 +5,9 @@ use crate::event::{Envelope, Event};
 use crate::types::NS_PER_S;
 
 /// A point in a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
 pub enum Marker {
     /// After `PikDetected { index: n }`.
     Pik(u32),
@@ -31,7 +33,11 @@ pub enum MarkerError {
     #[error("marker `{kind}` needs a number: `{kind} N`")]
     MissingNumber { kind: String },
     #[error("marker `{kind} {value}`: {why}")]
-    BadNumber { kind: String, value: String, why: String },
+    BadNumber {
+        kind: String,
+        value: String,
+        why: String,
+    },
     #[error("unexpected `{0}` after the marker")]
     Trailing(String),
 }
@@ -41,7 +47,9 @@ impl Marker {
     pub fn parse(words: &[String]) -> Result<Marker, MarkerError> {
         let joined = words.join(" ");
         let mut it = joined.split_whitespace();
-        let Some(kind) = it.next() else { return Ok(Marker::End) };
+        let Some(kind) = it.next() else {
+            return Ok(Marker::End);
+        };
         let lower = kind.to_ascii_lowercase();
         if lower == "end" {
             return match it.next() {
@@ -54,7 +62,9 @@ impl Marker {
             return Err(MarkerError::Unknown(kind.to_string()));
         }
         let Some(value) = it.next() else {
-            return Err(MarkerError::MissingNumber { kind: kind.to_string() });
+            return Err(MarkerError::MissingNumber {
+                kind: kind.to_string(),
+            });
         };
         if let Some(x) = it.next() {
             return Err(MarkerError::Trailing(x.to_string()));
@@ -66,7 +76,7 @@ impl Marker {
         };
         if lower == "t" {
             let s: f64 = value.parse().map_err(|_| bad("not a number of seconds"))?;
-            if !s.is_finite() || s < 0.0 || s > 1.0e9 {
+            if !s.is_finite() || !(0.0..=1.0e9).contains(&s) {
                 return Err(bad("seconds must be ≥ 0 and finite"));
             }
             return Ok(Marker::TimeNs((s * NS_PER_S as f64).round() as u64));

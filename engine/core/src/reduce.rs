@@ -18,7 +18,11 @@ pub struct ReduceError {
 
 /// Folds `env` into `state`.
 pub fn reduce(model: &Model, state: &mut State, env: &Envelope) -> Result<(), ReduceError> {
-    let fail = |message: String| ReduceError { seq: env.seq, event: env.event.name(), message };
+    let fail = |message: String| ReduceError {
+        seq: env.seq,
+        event: env.event.name(),
+        message,
+    };
     check_envelope(state, env).map_err(fail)?;
     check_event(model, state, env).map_err(fail)?;
     apply(state, env);
@@ -61,39 +65,63 @@ fn expect(cond: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
 
 fn expect_phase(state: &State, phases: &[Phase]) -> Result<(), String> {
     expect(phases.contains(&state.phase), || {
-        format!("not allowed in phase {:?} (allowed: {phases:?})", state.phase)
+        format!(
+            "not allowed in phase {:?} (allowed: {phases:?})",
+            state.phase
+        )
     })
 }
 
 fn expect_rng(name: &str, old: u128, new: u128) -> Result<(), String> {
-    expect(new >= old, || format!("{name} RNG word position went back from {old} to {new}"))
+    expect(new >= old, || {
+        format!("{name} RNG word position went back from {old} to {new}")
+    })
 }
 
-fn object_state<'a>(state: &'a State, id: u16) -> Result<&'a ObjectState, String> {
-    state.objects.get(id as usize).ok_or_else(|| format!("no object {id} (the scene has {})", state.objects.len()))
+fn object_state(state: &State, id: u16) -> Result<&ObjectState, String> {
+    state
+        .objects
+        .get(id as usize)
+        .ok_or_else(|| format!("no object {id} (the scene has {})", state.objects.len()))
 }
 
 fn check_event(model: &Model, state: &State, env: &Envelope) -> Result<(), String> {
     match &env.event {
         Event::RunStarted(r) => {
             expect(r.schema_version == SCHEMA_VERSION, || {
-                format!("schema version {} but this build reads {SCHEMA_VERSION}", r.schema_version)
+                format!(
+                    "schema version {} but this build reads {SCHEMA_VERSION}",
+                    r.schema_version
+                )
             })?;
-            expect(r.model_digest == model.digest, || "model digest differs from the model's sources".into())
+            expect(r.model_digest == model.digest, || {
+                "model digest differs from the model's sources".into()
+            })
         }
         Event::DemoStarted(_) => {
             expect_phase(state, &[Phase::Demo])?;
-            expect(state.demo.source.is_none(), || "the demonstration already started".into())
+            expect(state.demo.source.is_none(), || {
+                "the demonstration already started".into()
+            })
         }
         Event::DemoFramePerceived(f) => {
             expect_phase(state, &[Phase::Demo])?;
-            expect(state.demo.source.is_some(), || "frame before DemoStarted".into())?;
+            expect(state.demo.source.is_some(), || {
+                "frame before DemoStarted".into()
+            })?;
             expect(f.frame as usize == state.demo.frames.len(), || {
                 format!("frame must be {}, got {}", state.demo.frames.len(), f.frame)
             })?;
-            expect(f.frame < state.demo.frame_count, || format!("frame {} past the announced {}", f.frame, state.demo.frame_count))?;
+            expect(f.frame < state.demo.frame_count, || {
+                format!(
+                    "frame {} past the announced {}",
+                    f.frame, state.demo.frame_count
+                )
+            })?;
             if let Some(last) = state.demo.frames.last() {
-                expect(f.frame_time_ns > last.frame_time_ns, || "frame time must increase".into())?;
+                expect(f.frame_time_ns > last.frame_time_ns, || {
+                    "frame time must increase".into()
+                })?;
             }
             for d in &f.objects {
                 object_state(state, d.object)?;
@@ -103,65 +131,157 @@ fn check_event(model: &Model, state: &State, env: &Envelope) -> Result<(), Strin
         Event::PikDetected(p) => {
             expect_phase(state, &[Phase::Inference])?;
             let next = state.inference.piks.len() as u32 + 1;
-            expect(p.index == next, || format!("PIK index must be {next}, got {}", p.index))?;
-            expect((p.frame as usize) < state.demo.frames.len(), || format!("PIK frame {} not in the demonstration", p.frame))?;
+            expect(p.index == next, || {
+                format!("PIK index must be {next}, got {}", p.index)
+            })?;
+            expect((p.frame as usize) < state.demo.frames.len(), || {
+                format!("PIK frame {} not in the demonstration", p.frame)
+            })?;
             if let Some(last) = state.inference.piks.last() {
-                expect(p.frame >= last.frame, || "PIK frames must not go back".into())?;
+                expect(p.frame >= last.frame, || {
+                    "PIK frames must not go back".into()
+                })?;
             }
             Ok(())
         }
         Event::SegmentClassified(s) => {
             expect_phase(state, &[Phase::Inference])?;
             let next = state.inference.segments.len() as u32 + 1;
-            expect(s.index == next, || format!("segment index must be {next}, got {}", s.index))?;
-            expect(s.frame_start <= s.frame_end, || "segment ends before it starts".into())?;
+            expect(s.index == next, || {
+                format!("segment index must be {next}, got {}", s.index)
+            })?;
+            expect(s.frame_start <= s.frame_end, || {
+                "segment ends before it starts".into()
+            })?;
             if let Some(last) = state.inference.segments.last() {
-                expect(s.frame_start > last.frame_end, || "segments must not overlap".into())?;
+                expect(s.frame_start > last.frame_end, || {
+                    "segments must not overlap".into()
+                })?;
             }
             Ok(())
         }
         Event::PolicyInferred(p) => {
             expect_phase(state, &[Phase::Inference])?;
-            expect(state.inference.policy.is_none(), || "the policy was already inferred".into())?;
+            expect(state.inference.policy.is_none(), || {
+                "the policy was already inferred".into()
+            })?;
             expect(!p.steps.is_empty(), || "an empty policy".into())?;
             for step in &p.steps {
                 if let Some(seg) = step.segment {
-                    expect(seg >= 1 && seg as usize <= state.inference.segments.len(), || format!("policy names segment {seg}, which was not classified"))?;
+                    expect(
+                        seg >= 1 && seg as usize <= state.inference.segments.len(),
+                        || format!("policy names segment {seg}, which was not classified"),
+                    )?;
                 }
             }
             Ok(())
         }
         Event::ClustersAssigned(c) => {
             expect_phase(state, &[Phase::Execution])?;
-            expect(state.learner.clusters.is_none(), || "clusters already assigned".into())?;
+            expect(state.learner.clusters.is_none(), || {
+                "clusters already assigned".into()
+            })?;
             expect(!c.centroids_log10_pa.is_empty(), || "no clusters".into())?;
-            expect(!c.state_labels.is_empty() && c.state_labels.len() <= u16::MAX as usize, || "the state space needs 1 to 65535 states".into())
+            expect(
+                !c.state_labels.is_empty() && c.state_labels.len() <= u16::MAX as usize,
+                || "the state space needs 1 to 65535 states".into(),
+            )
         }
         Event::AttemptStarted(a) => {
             expect_phase(state, &[Phase::Execution])?;
-            expect(state.exec.attempt.is_none(), || "an attempt is already running".into())?;
+            expect(state.exec.attempt.is_none(), || {
+                "an attempt is already running".into()
+            })?;
             let next = state.exec.attempts_started + 1;
-            expect(a.attempt == next, || format!("attempt must be {next}, got {}", a.attempt))?;
-            let table = state.learner.tables.get(a.cluster as usize).ok_or_else(|| format!("no table for cluster {}", a.cluster))?;
-            expect((a.action as usize) < table.actions.len(), || format!("action {} not in cluster {}'s set of {}", a.action, a.cluster, table.actions.len()))?;
+            expect(a.attempt == next, || {
+                format!("attempt must be {next}, got {}", a.attempt)
+            })?;
+            expect(a.vegetable_index == state.exec.vegetable_index, || {
+                format!(
+                    "vegetable index must be {}, got {}",
+                    state.exec.vegetable_index, a.vegetable_index
+                )
+            })?;
+            expect(a.vegetable_attempt == state.exec.slot_attempts + 1, || {
+                format!(
+                    "vegetable attempt must be {}, got {}",
+                    state.exec.slot_attempts + 1,
+                    a.vegetable_attempt
+                )
+            })?;
+            let labels = state
+                .learner
+                .clusters
+                .as_ref()
+                .map_or(0, |c| c.state_labels.len());
+            expect((a.s as usize) < labels, || {
+                format!("state {} outside the {labels} state labels", a.s)
+            })?;
+            let table = state
+                .learner
+                .tables
+                .get(a.cluster as usize)
+                .ok_or_else(|| format!("no table for cluster {}", a.cluster))?;
+            expect((a.action as usize) < table.actions.len(), || {
+                format!(
+                    "action {} not in cluster {}'s set of {}",
+                    a.action,
+                    a.cluster,
+                    table.actions.len()
+                )
+            })?;
             object_state(state, a.vegetable)?;
             expect_rng("explore", state.rng.explore, a.rng_explore_word_pos)
         }
         Event::SkillStarted(s) => {
             expect_phase(state, &[Phase::Execution])?;
-            expect(state.exec.skill.is_none(), || "a skill is already running".into())?;
+            expect(state.exec.skill.is_none(), || {
+                "a skill is already running".into()
+            })?;
             let next = state.exec.skills_started + 1;
-            expect(s.skill_index == next, || format!("skill index must be {next}, got {}", s.skill_index))?;
+            expect(s.skill_index == next, || {
+                format!("skill index must be {next}, got {}", s.skill_index)
+            })?;
             let steps = state.inference.policy.as_ref().map_or(0, |p| p.steps.len());
-            expect((s.policy_step as usize) < steps, || format!("policy step {} of {steps}", s.policy_step))
+            expect((s.policy_step as usize) < steps, || {
+                format!("policy step {} of {steps}", s.policy_step)
+            })?;
+            let cur = state
+                .exec
+                .attempt
+                .as_ref()
+                .ok_or("a skill outside an attempt")?;
+            expect(s.attempt == cur.attempt, || {
+                format!(
+                    "skill of attempt {} but attempt {} runs",
+                    s.attempt, cur.attempt
+                )
+            })?;
+            expect(!state.exec.retracted, || {
+                "a skill after the attempt's closing retract".into()
+            })?;
+            expect(
+                s.appended
+                    || (state.exec.failure.is_none() && s.policy_step == state.exec.next_step),
+                || {
+                    format!(
+                        "policy step must be {} (and no skill may follow a failed one), got {}",
+                        state.exec.next_step, s.policy_step
+                    )
+                },
+            )
         }
         Event::SkillCommanded(_) => {
             expect_phase(state, &[Phase::Execution])?;
-            expect(state.exec.skill.is_some(), || "a command outside a skill".into())
+            expect(state.exec.skill.is_some(), || {
+                "a command outside a skill".into()
+            })
         }
         Event::WorldStepped(w) => {
             expect_phase(state, &[Phase::Execution])?;
-            expect(w.q.iter().chain(&w.qd).all(|v| v.is_finite()), || "non-finite joint state".into())
+            expect(w.q.iter().chain(&w.qd).all(|v| v.is_finite()), || {
+                "non-finite joint state".into()
+            })
         }
         Event::WrenchSampled(w) => {
             expect_phase(state, &[Phase::Execution])?;
@@ -169,7 +289,12 @@ fn check_event(model: &Model, state: &State, env: &Envelope) -> Result<(), Strin
         }
         Event::ScenePerceived(s) => {
             expect_phase(state, &[Phase::Execution])?;
-            expect(s.frame == state.exec.camera_frames, || format!("camera frame must be {}, got {}", state.exec.camera_frames, s.frame))?;
+            expect(s.frame == state.exec.camera_frames, || {
+                format!(
+                    "camera frame must be {}, got {}",
+                    state.exec.camera_frames, s.frame
+                )
+            })?;
             for o in &s.objects {
                 object_state(state, o.object)?;
             }
@@ -178,28 +303,82 @@ fn check_event(model: &Model, state: &State, env: &Envelope) -> Result<(), Strin
         Event::ObjectChanged(c) => check_object_change(state, c),
         Event::SkillEnded(e) => {
             let cur = state.exec.skill.as_ref().ok_or("no skill is running")?;
-            expect(cur.skill_index == e.skill_index, || format!("ends skill {} but skill {} runs", e.skill_index, cur.skill_index))
+            expect(cur.skill_index == e.skill_index, || {
+                format!(
+                    "ends skill {} but skill {} runs",
+                    e.skill_index, cur.skill_index
+                )
+            })
         }
         Event::ActionAdded(a) => {
             expect_phase(state, &[Phase::Execution])?;
-            let clusters = state.learner.clusters.as_ref().ok_or("action before the clusters")?;
-            expect((a.cluster as usize) < clusters.centroids_log10_pa.len(), || format!("no cluster {}", a.cluster))?;
-            let have = state.learner.tables.get(a.cluster as usize).map_or(0, |t| t.actions.len());
-            expect(a.action as usize == have, || format!("action id must be {have}, got {}", a.action))?;
-            expect(a.target_force_n.is_finite() && a.target_force_n > 0.0, || "target force must be > 0".into())
+            let clusters = state
+                .learner
+                .clusters
+                .as_ref()
+                .ok_or("action before the clusters")?;
+            expect(
+                (a.cluster as usize) < clusters.centroids_log10_pa.len(),
+                || format!("no cluster {}", a.cluster),
+            )?;
+            let have = state
+                .learner
+                .tables
+                .get(a.cluster as usize)
+                .map_or(0, |t| t.actions.len());
+            expect(a.action as usize == have, || {
+                format!("action id must be {have}, got {}", a.action)
+            })?;
+            expect(
+                a.target_force_n.is_finite() && a.target_force_n > 0.0,
+                || "target force must be > 0".into(),
+            )
         }
         Event::AttemptEvaluated(a) => {
             let cur = state.exec.attempt.as_ref().ok_or("no attempt is running")?;
-            expect(cur.attempt == a.attempt, || format!("evaluates attempt {} but attempt {} runs", a.attempt, cur.attempt))?;
-            expect(cur.action == a.action, || "evaluates another action than the attempt's".into())?;
-            expect(state.exec.skill.is_none(), || "a skill is still running".into())
+            expect(cur.attempt == a.attempt, || {
+                format!(
+                    "evaluates attempt {} but attempt {} runs",
+                    a.attempt, cur.attempt
+                )
+            })?;
+            expect(cur.action == a.action, || {
+                "evaluates another action than the attempt's".into()
+            })?;
+            expect(cur.vegetable_index == a.vegetable_index, || {
+                "evaluates another vegetable than the attempt's".into()
+            })?;
+            expect(state.exec.skill.is_none(), || {
+                "a skill is still running".into()
+            })?;
+            let labels = state
+                .learner
+                .clusters
+                .as_ref()
+                .map_or(0, |c| c.state_labels.len());
+            expect((a.s_next as usize) < labels, || {
+                format!("s' {} outside the {labels} state labels", a.s_next)
+            })
         }
         Event::QUpdated(u) => {
-            let table = state.learner.tables.get(u.cluster as usize).ok_or_else(|| format!("no table for cluster {}", u.cluster))?;
-            let row = table.q.get(u.s as usize).ok_or_else(|| format!("no state {} in cluster {}", u.s, u.cluster))?;
-            expect(table.q.get(u.s_next as usize).is_some(), || format!("no state {} in cluster {}", u.s_next, u.cluster))?;
-            let cur = *row.get(u.a as usize).ok_or_else(|| format!("no action {} in cluster {}", u.a, u.cluster))?;
-            expect(cur.to_bits() == u.q_old.to_bits(), || format!("q_old {} but the table holds {cur}", u.q_old))?;
+            let table = state
+                .learner
+                .tables
+                .get(u.cluster as usize)
+                .ok_or_else(|| format!("no table for cluster {}", u.cluster))?;
+            let row = table
+                .q
+                .get(u.s as usize)
+                .ok_or_else(|| format!("no state {} in cluster {}", u.s, u.cluster))?;
+            expect(table.q.get(u.s_next as usize).is_some(), || {
+                format!("no state {} in cluster {}", u.s_next, u.cluster)
+            })?;
+            let cur = *row
+                .get(u.a as usize)
+                .ok_or_else(|| format!("no action {} in cluster {}", u.a, u.cluster))?;
+            expect(cur.to_bits() == u.q_old.to_bits(), || {
+                format!("q_old {} but the table holds {cur}", u.q_old)
+            })?;
             expect(u.q_new.is_finite(), || "q_new is not finite".into())
         }
         Event::RunFinished(_) => Ok(()),
@@ -208,22 +387,61 @@ fn check_event(model: &Model, state: &State, env: &Envelope) -> Result<(), Strin
 
 fn check_object_change(state: &State, c: &ObjectChanged) -> Result<(), String> {
     let obj = object_state(state, c.object)?;
-    let cells = |list: &[u32]| -> Result<(), String> {
-        let ind = obj.individual.as_ref().ok_or("cells changed on an object without skin")?;
+    // Peeling needs intact cells; gouging also reaches flesh under an already peeled strip.
+    let cells = |list: &[u32], peeled_ok: bool| -> Result<(), String> {
+        let ind = obj
+            .individual
+            .as_ref()
+            .ok_or("cells changed on an object without skin")?;
         for &i in list {
-            let v = ind.skin.get(i as usize).ok_or_else(|| format!("cell {i} outside the skin of {}", ind.skin.len()))?;
-            expect(*v == CELL_INTACT, || format!("cell {i} is not intact"))?;
+            let v = ind
+                .skin
+                .get(i as usize)
+                .ok_or_else(|| format!("cell {i} outside the skin of {}", ind.skin.len()))?;
+            let ok = *v == CELL_INTACT || (peeled_ok && *v == CELL_PEELED);
+            expect(ok, || {
+                format!(
+                    "cell {i} is {}",
+                    if *v == CELL_DAMAGED {
+                        "already damaged"
+                    } else {
+                        "not intact"
+                    }
+                )
+            })?;
         }
         Ok(())
     };
     match &c.change {
-        ObjectChange::Spawned { axial_cells, angular_cells, .. } => {
-            expect(obj.individual.is_none() && !obj.present, || "object already on the board".into())?;
-            expect(*axial_cells > 0 && *angular_cells > 0, || "empty skin grid".into())
+        ObjectChange::Spawned {
+            axial_cells,
+            angular_cells,
+            rng_sensor_word_pos,
+            ..
+        } => {
+            // A removed vegetable's slot may take a fresh individual (a vegetable sequence).
+            expect(!obj.present, || "object already on the board".into())?;
+            expect(*axial_cells > 0 && *angular_cells > 0, || {
+                "empty skin grid".into()
+            })?;
+            expect_rng("sensor", state.rng.sensor, *rng_sensor_word_pos)
         }
-        ObjectChange::CellsPeeled { cells: l } | ObjectChange::CellsDamaged { cells: l } => cells(l),
-        ObjectChange::Grasped => expect(state.robot.grasped.is_none(), || "the hand already holds an object".into()),
-        ObjectChange::Released { .. } => expect(state.robot.grasped == Some(c.object), || "released an object the hand does not hold".into()),
+        ObjectChange::CellsPeeled { cells: l } => cells(l, false),
+        ObjectChange::CellsDamaged { cells: l } => cells(l, true),
+        ObjectChange::Grasped { in_hand_m } => {
+            expect(in_hand_m.iter().all(|v| v.is_finite()), || {
+                "non-finite grasp offset".into()
+            })?;
+            expect(obj.present, || {
+                "grasped an object that is not present".into()
+            })?;
+            expect(state.robot.grasped.is_none(), || {
+                "the hand already holds an object".into()
+            })
+        }
+        ObjectChange::Released { .. } => expect(state.robot.grasped == Some(c.object), || {
+            "released an object the hand does not hold".into()
+        }),
         ObjectChange::Removed => expect(obj.present, || "object is not present".into()),
     }
 }
@@ -260,24 +478,60 @@ fn apply(state: &mut State, env: &Envelope) {
             state.phase = Phase::Execution;
         }
         Event::ClustersAssigned(c) => {
-            let empty = QTable { actions: Vec::new(), q: vec![Vec::new(); c.state_labels.len()] };
+            let empty = QTable {
+                actions: Vec::new(),
+                q: vec![Vec::new(); c.state_labels.len()],
+            };
             state.learner.tables = vec![empty; c.centroids_log10_pa.len()];
             state.learner.clusters = Some(c.clone());
         }
         Event::AttemptStarted(a) => {
             state.rng.explore = a.rng_explore_word_pos;
-            state.exec.attempts_started = a.attempt;
-            state.exec.attempt = Some(a.clone());
+            let x = &mut state.exec;
+            x.attempts_started = a.attempt;
+            x.attempt = Some(a.clone());
+            x.slot_attempts = a.vegetable_attempt;
+            x.next_step = 0;
+            x.failure = None;
+            x.retracted = false;
+            x.stroke = StrokeStats::default();
+            x.seen_peeled_at_contact = None;
+            x.true_peeled_at_contact = None;
+            x.anchor = None;
         }
         Event::SkillStarted(s) => {
-            state.exec.skills_started = s.skill_index;
-            state.exec.skill = Some(s.clone());
-            state.exec.skill_ticks = 0;
-            state.exec.last_command = None;
+            let x = &mut state.exec;
+            x.skills_started = s.skill_index;
+            x.skill = Some(s.clone());
+            x.skill_ticks = 0;
+            x.last_command = None;
+            x.skill_camera_frame = x.camera_frames;
+            // The credit baseline: the attempt's first force skill (the camera has seen the
+            // current individual by then; at the attempt's start it may not have).
+            if !s.appended && s.skill.is_force_based() && x.seen_peeled_at_contact.is_none() {
+                x.seen_peeled_at_contact = Some(s.seen_peeled_fraction);
+                x.true_peeled_at_contact = Some(s.true_peeled_fraction);
+            }
         }
         Event::SkillCommanded(c) => {
-            state.exec.skill_ticks += 1;
-            state.exec.last_command = Some(c.clone());
+            let x = &mut state.exec;
+            x.skill_ticks += 1;
+            if c.steady
+                && x.skill
+                    .as_ref()
+                    .is_some_and(|s| s.skill == crate::types::Skill::MoveWithContact)
+            {
+                x.stroke.add(
+                    c.measured_normal_force_n,
+                    c.sensed_contact,
+                    c.sliding,
+                    c.sensed_engaged,
+                );
+            }
+            if c.anchor.is_some() {
+                x.anchor = c.anchor;
+            }
+            x.last_command = Some(c.clone());
         }
         Event::WorldStepped(w) => {
             let r = &mut state.robot;
@@ -290,8 +544,13 @@ fn apply(state: &mut State, env: &Envelope) {
             r.normal_force_n = w.normal_force_n;
             r.in_contact = w.in_contact;
             r.blade_engaged = w.blade_engaged;
+            r.contact_object = w.contact_object;
+            r.finger_rad = w.finger_rad;
+            r.tactile_n = w.tactile_n;
+            r.hand_velocity_m_per_s = w.hand_velocity_m_per_s;
+            r.hand_angular_velocity_rad_per_s = w.hand_angular_velocity_rad_per_s;
             if let Some(id) = r.grasped {
-                state.objects[id as usize].position_m = w.tool_in_world_m;
+                state.objects[id as usize].position_m = w.held_object_in_world_m;
             }
         }
         Event::WrenchSampled(w) => {
@@ -306,12 +565,25 @@ fn apply(state: &mut State, env: &Envelope) {
                 let obj = &mut state.objects[o.object as usize];
                 obj.seen_state = o.state.clone();
                 obj.seen_peeled_fraction = o.visible_peeled_fraction;
+                obj.seen_centroid_m = Some(o.centroid_m);
             }
         }
         Event::ObjectChanged(c) => apply_object_change(state, c),
-        Event::SkillEnded(_) => {
-            state.exec.skill = None;
-            state.exec.last_command = None;
+        Event::SkillEnded(e) => {
+            let x = &mut state.exec;
+            if let Some(s) = x.skill.take() {
+                if s.appended {
+                    x.retracted = true;
+                } else {
+                    match e.outcome {
+                        SkillOutcome::GoalReached => x.next_step = s.policy_step + 1,
+                        SkillOutcome::Failed(r) => {
+                            x.failure.get_or_insert(r);
+                        }
+                    }
+                }
+            }
+            x.last_command = None;
         }
         Event::ActionAdded(a) => {
             let table = &mut state.learner.tables[a.cluster as usize];
@@ -322,7 +594,15 @@ fn apply(state: &mut State, env: &Envelope) {
         }
         Event::AttemptEvaluated(a) => {
             state.learner.attempts.push(a.clone());
-            state.exec.attempt = None;
+            let x = &mut state.exec;
+            x.attempt = None;
+            if a.vegetable_done {
+                x.vegetable_index += 1;
+                x.slot_attempts = 0;
+                if a.goal_reached {
+                    x.vegetables_succeeded += 1;
+                }
+            }
         }
         Event::QUpdated(u) => {
             state.learner.tables[u.cluster as usize].q[u.s as usize][u.a as usize] = u.q_new;
@@ -349,7 +629,9 @@ fn apply_object_change(state: &mut State, c: &ObjectChanged) {
             damage_force_n,
             axial_cells,
             angular_cells,
+            rng_sensor_word_pos,
         } => {
+            state.rng.sensor = *rng_sensor_word_pos;
             obj.class = class.clone();
             obj.position_m = *position_m;
             obj.yaw_rad = *yaw_rad;
@@ -378,14 +660,18 @@ fn apply_object_change(state: &mut State, c: &ObjectChanged) {
         ObjectChange::CellsDamaged { cells } => {
             if let Some(ind) = obj.individual.as_mut() {
                 for &i in cells {
+                    if ind.skin[i as usize] == CELL_PEELED {
+                        ind.peeled_cells -= 1;
+                    }
                     ind.skin[i as usize] = CELL_DAMAGED;
                 }
                 ind.damaged_cells += cells.len() as u32;
             }
         }
-        ObjectChange::Grasped => {
+        ObjectChange::Grasped { in_hand_m } => {
             obj.attached_to_hand = true;
             state.robot.grasped = Some(c.object);
+            state.robot.grasp_in_hand_m = *in_hand_m;
         }
         ObjectChange::Released { position_m } => {
             obj.attached_to_hand = false;

@@ -6,12 +6,12 @@
 use serde::{Deserialize, Serialize};
 
 use crate::event::{
-    ActionAdded, AttemptEvaluated, AttemptStarted, ClustersAssigned, DemoSource, ObjectDetection,
-    PikDetected, PolicyInferred, RunFinished, SegmentClassified, SkillCommanded, SkillStarted,
-    SkeletonJoint,
+    ActionAdded, AnchorEstimate, AttemptEvaluated, AttemptStarted, ClustersAssigned, DemoSource,
+    ObjectDetection, PikDetected, PolicyInferred, RunFinished, SegmentClassified, SkeletonJoint,
+    SkillCommanded, SkillStarted,
 };
 use crate::scenario::{Model, ObjectKind};
-use crate::types::{Joints, ObjectId, Vec3};
+use crate::types::{FailureReason, Joints, ObjectId, Vec3};
 
 /// Where the run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -83,6 +83,17 @@ pub struct RobotState {
     pub wrench_force_n: Vec3,
     pub wrench_torque_nm: Vec3,
     pub grasped: Option<ObjectId>,
+    /// The produce object the tool touches (the blade's engagement belongs to it).
+    pub contact_object: Option<ObjectId>,
+    /// Barrett BH-282 finger closure angles F1 F2 F3 (rad; 0 = open).
+    pub finger_rad: [f64; 3],
+    /// Tactile forces, 3 fingers × 3 cells (proximal, middle, distal), N.
+    pub tactile_n: [f64; 9],
+    /// The held object's centroid in the hand frame (set when it is grasped).
+    pub grasp_in_hand_m: Vec3,
+    /// Twist of the hand frame after the last tick (world).
+    pub hand_velocity_m_per_s: Vec3,
+    pub hand_angular_velocity_rad_per_s: Vec3,
 }
 
 /// Skin cell values.
@@ -120,6 +131,86 @@ pub struct ObjectState {
     /// What the robot's camera last saw.
     pub seen_state: String,
     pub seen_peeled_fraction: f64,
+    /// The centroid the robot's camera last saw (None before the first frame that shows it).
+    pub seen_centroid_m: Option<Vec3>,
+}
+
+/// Force statistics of an attempt's stroke (the contact skill's steady phase), folded from the
+/// sensed values each `SkillCommanded` carries, so the self-evaluation reads them from State.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct StrokeStats {
+    /// Commands issued during the stroke.
+    pub ticks: u32,
+    pub contact_ticks: u32,
+    /// Ticks in contact while the tool slides, and those of them with the blade engaged.
+    pub sliding_ticks: u32,
+    pub engaged_ticks: u32,
+    /// Sum and sum of squares of the sensed normal force over the contact ticks (N, N²).
+    pub sum_normal_n: f64,
+    pub sum_sq_normal_n: f64,
+    /// Extremes over the contact ticks (0 before the first).
+    pub min_normal_n: f64,
+    pub max_normal_n: f64,
+    /// Sensed contact → no-contact transitions after the first contact.
+    pub contact_losses: u32,
+    /// Whether the previous stroke command sensed contact.
+    pub was_in_contact: bool,
+}
+
+impl StrokeStats {
+    /// Folds one stroke command's sensed values.
+    pub fn add(&mut self, normal_n: f64, contact: bool, sliding: bool, engaged: bool) {
+        self.ticks += 1;
+        if contact && sliding {
+            self.sliding_ticks += 1;
+            if engaged {
+                self.engaged_ticks += 1;
+            }
+        }
+        if contact {
+            if self.contact_ticks == 0 {
+                self.min_normal_n = normal_n;
+                self.max_normal_n = normal_n;
+            } else {
+                self.min_normal_n = self.min_normal_n.min(normal_n);
+                self.max_normal_n = self.max_normal_n.max(normal_n);
+            }
+            self.contact_ticks += 1;
+            self.sum_normal_n += normal_n;
+            self.sum_sq_normal_n += normal_n * normal_n;
+        } else if self.was_in_contact {
+            self.contact_losses += 1;
+        }
+        self.was_in_contact = contact;
+    }
+
+    /// Mean sensed normal force over the contact ticks (0 without contact).
+    pub fn mean_normal_n(&self) -> f64 {
+        if self.contact_ticks == 0 {
+            0.0
+        } else {
+            self.sum_normal_n / self.contact_ticks as f64
+        }
+    }
+
+    /// Fraction of the sliding contact ticks with the blade engaged (0 without any).
+    pub fn engaged_fraction(&self) -> f64 {
+        if self.sliding_ticks == 0 {
+            0.0
+        } else {
+            self.engaged_ticks as f64 / self.sliding_ticks as f64
+        }
+    }
+
+    /// Standard deviation of the sensed normal force over the contact ticks.
+    pub fn std_normal_n(&self) -> f64 {
+        if self.contact_ticks < 2 {
+            return 0.0;
+        }
+        let n = self.contact_ticks as f64;
+        let mean = self.sum_normal_n / n;
+        (self.sum_sq_normal_n / n - mean * mean).max(0.0).sqrt()
+    }
 }
 
 /// The executor's cursor.
@@ -132,6 +223,31 @@ pub struct ExecState {
     pub skill_ticks: u32,
     pub last_command: Option<SkillCommanded>,
     pub camera_frames: u32,
+    /// The next policy step of the running attempt.
+    pub next_step: u32,
+    /// The first failed skill's reason in the running attempt (the rest of the policy is
+    /// skipped; the closing retract still runs).
+    pub failure: Option<FailureReason>,
+    /// The running attempt's closing retract has ended.
+    pub retracted: bool,
+    /// `camera_frames` when the running (or last) skill started.
+    pub skill_camera_frame: u32,
+    /// The vegetable slot being worked on (0-based into the sequence) and how many of them
+    /// reached the goal.
+    pub vegetable_index: u32,
+    pub vegetables_succeeded: u32,
+    /// Attempts on the current slot, and on its current individual.
+    pub slot_attempts: u32,
+    pub individual_attempts: u32,
+    /// The running attempt's stroke statistics.
+    pub stroke: StrokeStats,
+    /// Visible peeled fraction (camera; and the world's truth) when the running attempt's first
+    /// force skill started: the credit baseline of the attempt.
+    pub seen_peeled_at_contact: Option<f64>,
+    pub true_peeled_at_contact: Option<f64>,
+    /// The controller's camera-based estimate of the current skill object's position (carried
+    /// across the skills of an attempt; reset when an attempt starts).
+    pub anchor: Option<AnchorEstimate>,
 }
 
 /// One cluster's action set and Q table.
@@ -184,6 +300,7 @@ impl State {
                 individual: None,
                 seen_state: o.class.initial_state().to_string(),
                 seen_peeled_fraction: 0.0,
+                seen_centroid_m: None,
             })
             .collect();
         State {
@@ -194,7 +311,10 @@ impl State {
             rng: RngPositions::default(),
             demo: DemoState::default(),
             inference: InferenceState::default(),
-            robot: RobotState { q: model.spec.execution.home_q, ..RobotState::default() },
+            robot: RobotState {
+                q: model.spec.execution.home_q,
+                ..RobotState::default()
+            },
             objects,
             exec: ExecState::default(),
             learner: LearnerState::default(),

@@ -1,1 +1,24 @@
-//! lfd-log
+//! lfd-log: the only code that touches MCAP or files. It owns the log format (DESIGN §4):
+//! the writer with its pinned options, the snapshot and flush policy ([`Recorder`]), the
+//! reader (summary path through the sans-io `IndexedReader`, linear recovery of a truncated
+//! log), the table of contents, and the replay cursor ([`replay_until`]). It folds events with
+//! `lfd_core::reduce` but never decides anything about a run.
+
+pub mod error;
+pub mod meta;
+pub mod reader;
+pub mod replay;
+pub mod sources;
+pub mod writer;
+
+#[cfg(test)]
+mod testkit;
+#[cfg(test)]
+mod tests;
+
+pub use error::{LogError, Place};
+pub use meta::{RunMeta, Snapshot, Toc, TocMarker, TocSnapshot, Truncation};
+pub use reader::{ChunkSpan, Events, LogReader};
+pub use replay::{fold_all, replay_until, verify_snapshots, Replayed};
+pub use sources::{load_sources, SourceError};
+pub use writer::{write_options, LogWriter, Recorded, Recorder, Threading};

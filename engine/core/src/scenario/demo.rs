@@ -1,30 +1,55 @@
 //! The demonstration part of a scenario: a synthetic demonstrator script (rendered through the
-//! Kinect model by lfd-sim) or a recorded CSV (parsed here, pure). This module owns the schema;
-//! it never renders, reads files or draws noise.
+//! Kinect model by lfd-sim) or a recorded CSV (parsed by [`super::csv`], pure). This module owns
+//! the schema and its validation against the scene; it never renders, reads files or draws noise.
+//!
+//! Script semantics (the demonstrator's *effector point* is the tip of the tool it holds, or
+//! the hand — Kinect `HandRight`, the palm centre — when it holds no tool):
+//! - `move`: the effector point goes to `to_m` with a minimum-jerk profile; `to_m` is relative to
+//!   `object`'s centroid at the step's start, or world when `object` is absent. A grasped object
+//!   moves rigidly with the hand.
+//! - `grasp`: the hand closes on `object` (which must touch the hand); from then on it moves with
+//!   the hand. A grasped tool becomes the held tool (its tip becomes the effector point).
+//! - `release`: the hand opens; the held object stays where it is.
+//! - `stroke`: the held tool slides over `object`'s surface to `to_m` (relative to `object`),
+//!   staying in contact; a blade (the `peeler` class) peels a strip as wide as its blade.
+//! - `pause`: the hand holds still.
+//!
+//! `skill` labels a step with the a-priori skill the demonstrator means (ground truth for the
+//! evaluation of the inference; the inference never reads it). `sets_state` sets object states
+//! at the end of the step (a cup becomes `filled` after an unscoop); `peeled` is not set by hand:
+//! it follows from the stroke (≥ 10% of the visible surface, paper §IV-B).
+
+use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::types::Vec3;
+use super::locate::Seg::{self, Index, Key};
+use super::objects::ObjectKind;
+use super::{ScenarioError, SceneObject};
+use crate::types::{Skill, Vec3};
 
 /// Where the demonstration comes from.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "source", rename_all = "snake_case", deny_unknown_fields)]
 pub enum DemoSpec {
     Synthetic(SyntheticDemo),
-    Recorded { csv: String },
+    /// A recorded CSV (path relative to the scenario file); format in `scenarios/README.md`.
+    Recorded {
+        csv: String,
+    },
 }
 
 /// Noise of the Kinect v2 model.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct KinectNoise {
-    /// Hand jitter standard deviation range (metres); each run draws one value in it.
+    /// Hand jitter standard deviation range (metres, per axis); each run draws one value in it.
     #[serde(default = "default_hand_jitter")]
     pub hand_jitter_m: [f64; 2],
     /// Probability that a frame's skeleton is untracked.
     #[serde(default = "default_dropout")]
     pub dropout_probability: f64,
-    /// Object centroid noise (1σ, metres).
+    /// Object centroid noise (1σ, metres, per axis).
     #[serde(default = "default_object_noise")]
     pub object_noise_m: f64,
 }
@@ -49,11 +74,11 @@ impl Default for KinectNoise {
     }
 }
 
-/// What the demonstrator does in one step of the script.
+/// What the demonstrator does in one step of the script (semantics in the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DemoAction {
-    /// Move the hand to `to_m` (relative to `object`'s centroid, or world if none).
+    /// Move the effector point to `to_m` (relative to `object`'s centroid, or world if none).
     Move,
     /// Close the hand on `object` (it then moves with the hand).
     Grasp,
@@ -63,6 +88,19 @@ pub enum DemoAction {
     Stroke,
     /// Hold still.
     Pause,
+}
+
+impl DemoAction {
+    /// Snake-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            DemoAction::Move => "move",
+            DemoAction::Grasp => "grasp",
+            DemoAction::Release => "release",
+            DemoAction::Stroke => "stroke",
+            DemoAction::Pause => "pause",
+        }
+    }
 }
 
 /// One step of the demonstrator script.
@@ -75,6 +113,12 @@ pub struct DemoStep {
     #[serde(default)]
     pub to_m: Option<Vec3>,
     pub duration_s: f64,
+    /// Ground-truth skill label (evaluation only; the inference never reads it).
+    #[serde(default)]
+    pub skill: Option<Skill>,
+    /// Object id → state, set at the end of the step.
+    #[serde(default)]
+    pub sets_state: BTreeMap<String, String>,
 }
 
 /// A synthetic demonstration.
@@ -83,10 +127,237 @@ pub struct DemoStep {
 pub struct SyntheticDemo {
     #[serde(default)]
     pub noise: KinectNoise,
-    /// The hand's start position (world).
+    /// The hand's (Kinect `HandRight`) start position, world frame.
     pub start_hand_m: Vec3,
-    /// An object held from the start (a tool already in the hand).
+    /// A tool held from the start (its tip is the effector point).
     #[serde(default)]
     pub holding: Option<String>,
+    /// Object id → state at the start of the demonstration, for objects that do not start in
+    /// their class's first state (a bowl that starts `filled`).
+    #[serde(default)]
+    pub initial_states: BTreeMap<String, String>,
     pub steps: Vec<DemoStep>,
+}
+
+/// Longest step (s): every loop of the demonstrator is bounded.
+pub const MAX_STEP_S: f64 = 120.0;
+/// Largest hand jitter or object noise accepted (m): beyond this nothing is recognisable.
+pub const MAX_NOISE_M: f64 = 0.1;
+
+impl DemoSpec {
+    /// Checks the demonstration against the scene: every object named exists, every state is a
+    /// state of its class, durations and noise are in range, and the script is physically
+    /// consistent (a stroke needs a held tool, a grasp an empty hand, a release a held object).
+    /// `file` and `text` are the scenario's, so an error names its line.
+    pub fn validate(
+        &self,
+        file: &str,
+        text: &str,
+        objects: &[SceneObject],
+    ) -> Result<(), ScenarioError> {
+        let s = match self {
+            DemoSpec::Recorded { csv } => {
+                if csv.trim().is_empty() {
+                    return Err(ScenarioError::invalid(
+                        file,
+                        text,
+                        &[Key("demo"), Key("csv")],
+                        "needs the path of the recorded CSV".into(),
+                    ));
+                }
+                return Ok(());
+            }
+            DemoSpec::Synthetic(s) => s,
+        };
+        let err = |path: &[Seg<'_>], msg: String| ScenarioError::invalid(file, text, path, msg);
+        let find = |name: &str| objects.iter().find(|o| o.name == name);
+        let names = || {
+            objects
+                .iter()
+                .map(|o| o.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let n = &s.noise;
+        let [lo, hi] = n.hand_jitter_m;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi <= MAX_NOISE_M) {
+            return Err(err(
+                &[Key("demo"), Key("noise"), Key("hand_jitter_m")],
+                format!("must be [lo, hi] with 0 ≤ lo ≤ hi ≤ {MAX_NOISE_M} m, got [{lo}, {hi}]"),
+            ));
+        }
+        if !(0.0..=0.9).contains(&n.dropout_probability) {
+            return Err(err(
+                &[Key("demo"), Key("noise"), Key("dropout_probability")],
+                format!("must be in [0, 0.9], got {}", n.dropout_probability),
+            ));
+        }
+        if !(0.0..=MAX_NOISE_M).contains(&n.object_noise_m) {
+            return Err(err(
+                &[Key("demo"), Key("noise"), Key("object_noise_m")],
+                format!("must be in [0, {MAX_NOISE_M}] m, got {}", n.object_noise_m),
+            ));
+        }
+        if s.start_hand_m.iter().any(|v| !v.is_finite())
+            || s.start_hand_m.iter().map(|v| v * v).sum::<f64>() > 9.0
+        {
+            return Err(err(
+                &[Key("demo"), Key("start_hand_m")],
+                "must be finite and within 3 m of the robot's base".into(),
+            ));
+        }
+        let mut held: Option<&SceneObject> = None;
+        if let Some(h) = &s.holding {
+            let Some(o) = find(h) else {
+                return Err(err(
+                    &[Key("demo"), Key("holding")],
+                    format!("no object `{h}` in the scene (objects: {})", names()),
+                ));
+            };
+            if o.class.kind != ObjectKind::Tool {
+                return Err(err(
+                    &[Key("demo"), Key("holding")],
+                    format!(
+                        "`{h}` is a {:?} (class `{}`); only a tool can be held from the start",
+                        o.class.kind, o.class_name
+                    ),
+                ));
+            }
+            held = Some(o);
+        }
+        for (id, st) in &s.initial_states {
+            let Some(o) = find(id) else {
+                return Err(err(
+                    &[Key("demo"), Key("initial_states"), Key(id)],
+                    format!("no object `{id}` in the scene (objects: {})", names()),
+                ));
+            };
+            if !o.class.has_state(st) {
+                return Err(err(
+                    &[Key("demo"), Key("initial_states"), Key(id)],
+                    format!(
+                        "`{st}` is not a state of class `{}` (states: {})",
+                        o.class_name,
+                        o.class.states.join(", ")
+                    ),
+                ));
+            }
+        }
+        if s.steps.is_empty() {
+            return Err(err(
+                &[Key("demo"), Key("steps")],
+                "the demonstrator script needs at least one step".into(),
+            ));
+        }
+        for (i, step) in s.steps.iter().enumerate() {
+            let at = |field: &'static str| [Key("demo"), Key("steps"), Index(i), Key(field)];
+            if !(step.duration_s > 0.0 && step.duration_s <= MAX_STEP_S) {
+                return Err(err(
+                    &at("duration_s"),
+                    format!("must be in (0, {MAX_STEP_S}] s, got {}", step.duration_s),
+                ));
+            }
+            let object = match &step.object {
+                Some(name) => match find(name) {
+                    Some(o) => Some(o),
+                    None => {
+                        return Err(err(
+                            &at("object"),
+                            format!("no object `{name}` in the scene (objects: {})", names()),
+                        ))
+                    }
+                },
+                None => None,
+            };
+            if let Some(t) = step.to_m {
+                if t.iter().any(|v| !v.is_finite()) || t.iter().map(|v| v * v).sum::<f64>() > 9.0 {
+                    return Err(err(&at("to_m"), "must be finite and within 3 m".into()));
+                }
+            }
+            match step.action {
+                DemoAction::Move => {
+                    if step.to_m.is_none() {
+                        return Err(err(&at("action"), "a `move` needs `to_m`".into()));
+                    }
+                }
+                DemoAction::Stroke => {
+                    if step.to_m.is_none() || object.is_none() {
+                        return Err(err(
+                            &at("action"),
+                            "a `stroke` needs `object` (what is stroked) and `to_m`".into(),
+                        ));
+                    }
+                    if !held.is_some_and(|h| h.class.kind == ObjectKind::Tool) {
+                        return Err(err(
+                            &at("action"),
+                            "a `stroke` needs a tool in the hand (`holding`, or a grasped tool)"
+                                .into(),
+                        ));
+                    }
+                    if object.is_some_and(|o| held.is_some_and(|h| h.id == o.id)) {
+                        return Err(err(
+                            &at("object"),
+                            "cannot stroke the held tool with itself".into(),
+                        ));
+                    }
+                }
+                DemoAction::Grasp => {
+                    let Some(o) = object else {
+                        return Err(err(&at("action"), "a `grasp` needs `object`".into()));
+                    };
+                    if let Some(h) = held {
+                        return Err(err(
+                            &at("action"),
+                            format!("the hand already holds `{}`: release it first", h.name),
+                        ));
+                    }
+                    if o.class.kind == ObjectKind::Fixture {
+                        return Err(err(
+                            &at("object"),
+                            format!("`{}` is a fixture and cannot be grasped", o.name),
+                        ));
+                    }
+                    held = Some(o);
+                }
+                DemoAction::Release => {
+                    if held.is_none() {
+                        return Err(err(&at("action"), "a `release` needs a held object".into()));
+                    }
+                    held = None;
+                }
+                DemoAction::Pause => {}
+            }
+            for (id, st) in &step.sets_state {
+                let Some(o) = find(id) else {
+                    return Err(err(
+                        &[
+                            Key("demo"),
+                            Key("steps"),
+                            Index(i),
+                            Key("sets_state"),
+                            Key(id),
+                        ],
+                        format!("no object `{id}` in the scene (objects: {})", names()),
+                    ));
+                };
+                if !o.class.has_state(st) {
+                    return Err(err(
+                        &[
+                            Key("demo"),
+                            Key("steps"),
+                            Index(i),
+                            Key("sets_state"),
+                            Key(id),
+                        ],
+                        format!(
+                            "`{st}` is not a state of class `{}` (states: {})",
+                            o.class_name,
+                            o.class.states.join(", ")
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
 }

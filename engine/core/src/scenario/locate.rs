@@ -31,12 +31,18 @@ pub fn render(path: &[Seg<'_>]) -> String {
 /// 1-based line of a byte offset.
 pub fn line_at(text: &str, offset: usize) -> usize {
     let end = offset.min(text.len());
-    text.as_bytes()[..end].iter().filter(|b| **b == b'\n').count() + 1
+    text.as_bytes()[..end]
+        .iter()
+        .filter(|b| **b == b'\n')
+        .count()
+        + 1
 }
 
 /// 1-based line of the deepest part of `path` that exists in `text`.
 pub fn line_of(text: &str, path: &[Seg<'_>]) -> usize {
-    let Ok(root) = DeTable::parse(text) else { return 1 };
+    let Ok(root) = DeTable::parse(text) else {
+        return 1;
+    };
     let mut best = 1;
     let mut table: Option<&DeTable<'_>> = Some(root.get_ref());
     let mut value: Option<&DeValue<'_>> = None;
@@ -54,7 +60,7 @@ pub fn line_of(text: &str, path: &[Seg<'_>]) -> usize {
                 };
             }
             (Seg::Index(i), _, Some(DeValue::Array(a))) => {
-                let Some(item) = a.iter().nth(*i) else { break };
+                let Some(item) = a.get(*i) else { break };
                 best = line_at(text, item.span().start);
                 value = Some(item.get_ref());
                 table = match item.get_ref() {

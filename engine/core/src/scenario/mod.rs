@@ -3,6 +3,7 @@
 //! recorded demonstration); the caller reads them and hands the texts over as [`Sources`], so
 //! this module stays free of I/O. Every error names the file, the line and the field.
 
+pub mod csv;
 pub mod demo;
 pub mod locate;
 pub mod objects;
@@ -72,8 +73,13 @@ pub struct TaskSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct ExecutionSpec {
     pub skill_timeout_s: f64,
+    /// Attempts over the whole run.
     pub max_attempts: u32,
+    /// Attempts on one vegetable before the executor gives up on it and takes the next.
+    pub max_attempts_per_vegetable: u32,
     pub max_sim_time_s: f64,
+    /// Move to contact's desired contact force F_d (paper §IV-C: 0.5 N).
+    pub contact_force_n: f64,
     /// The arm's configuration when execution starts (rad), inside the joint limits.
     pub home_q: crate::types::Joints,
 }
@@ -83,7 +89,9 @@ impl Default for ExecutionSpec {
         ExecutionSpec {
             skill_timeout_s: 10.0,
             max_attempts: 20,
+            max_attempts_per_vegetable: 20,
             max_sim_time_s: 600.0,
+            contact_force_n: 0.5,
             // Baxter's "neutral" pose (Rethink SDK tuck/untuck), hand above the table.
             home_q: [0.0, -0.55, 0.0, 0.75, 0.0, 1.26, 0.0],
         }
@@ -207,9 +215,18 @@ pub struct References {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScenarioError {
     #[error("{file}:{line}: {message}")]
-    Syntax { file: String, line: usize, message: String },
+    Syntax {
+        file: String,
+        line: usize,
+        message: String,
+    },
     #[error("{file}:{line}: {field}: {message}")]
-    Invalid { file: String, line: usize, field: String, message: String },
+    Invalid {
+        file: String,
+        line: usize,
+        field: String,
+        message: String,
+    },
 }
 
 impl ScenarioError {
@@ -225,7 +242,10 @@ impl ScenarioError {
 
     /// A TOML syntax or type error from the `toml` crate.
     pub fn from_toml(file: &str, text: &str, err: &toml::de::Error) -> Self {
-        let line = err.span().map(|s| locate::line_at(text, s.start)).unwrap_or(0);
+        let line = err
+            .span()
+            .map(|s| locate::line_at(text, s.start))
+            .unwrap_or(0);
         ScenarioError::Syntax {
             file: file.to_string(),
             line,
@@ -247,6 +267,66 @@ pub fn references(path: &str, text: &str) -> Result<References, ScenarioError> {
             DemoSpec::Synthetic(_) => None,
         },
     })
+}
+
+/// The learning table's fields that need the database: the vegetable sequence and the grid.
+fn validate_learning(
+    spec: &ScenarioSpec,
+    database: &ObjectDatabase,
+    sf: &SourceFile,
+) -> Result<(), ScenarioError> {
+    use locate::Seg::{Index, Key};
+    let l = &spec.learning;
+    if l.grid_n.is_empty() || l.grid_n.len() > 1000 {
+        return Err(ScenarioError::invalid(
+            &sf.path,
+            &sf.text,
+            &[Key("learning"), Key("grid_n")],
+            format!("needs 1 to 1000 forces, got {}", l.grid_n.len()),
+        ));
+    }
+    for (i, f) in l.grid_n.iter().enumerate() {
+        if !(*f > 0.0 && *f <= 50.0) {
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &[Key("learning"), Key("grid_n"), Index(i)],
+                format!("must be in (0, 50] N, got {f}"),
+            ));
+        }
+    }
+    if l.vegetables.len() > 10_000 {
+        return Err(ScenarioError::invalid(
+            &sf.path,
+            &sf.text,
+            &[Key("learning"), Key("vegetables")],
+            "at most 10000 vegetables".into(),
+        ));
+    }
+    for (i, v) in l.vegetables.iter().enumerate() {
+        let ok = database
+            .classes
+            .get(v)
+            .is_some_and(|c| c.kind == ObjectKind::Produce && c.youngs_modulus_pa.is_some());
+        if !ok {
+            let produce: Vec<&str> = database
+                .classes
+                .iter()
+                .filter(|(_, c)| c.kind == ObjectKind::Produce)
+                .map(|(n, _)| n.as_str())
+                .collect();
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &[Key("learning"), Key("vegetables"), Index(i)],
+                format!(
+                    "`{v}` is not a produce class of the database (produce: {})",
+                    produce.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A scene object resolved against the database.
@@ -277,11 +357,11 @@ impl Model {
     /// Compiles and validates a model; `seed` overrides the scenario's default.
     pub fn compile(sources: &Sources, seed: Option<u64>) -> Result<Model, ScenarioError> {
         let sf = &sources.scenario;
-        let spec: ScenarioSpec =
-            toml::from_str(&sf.text).map_err(|e| ScenarioError::from_toml(&sf.path, &sf.text, &e))?;
+        let spec: ScenarioSpec = toml::from_str(&sf.text)
+            .map_err(|e| ScenarioError::from_toml(&sf.path, &sf.text, &e))?;
         let db = &sources.database;
-        let database: ObjectDatabase =
-            toml::from_str(&db.text).map_err(|e| ScenarioError::from_toml(&db.path, &db.text, &e))?;
+        let database: ObjectDatabase = toml::from_str(&db.text)
+            .map_err(|e| ScenarioError::from_toml(&db.path, &db.text, &e))?;
         if let Err((class, field, message)) = database.validate() {
             use locate::Seg::Key;
             return Err(ScenarioError::invalid(
@@ -294,6 +374,7 @@ impl Model {
         let objects = resolve_objects(&spec, &database, sf)?;
         let task_object = validate_task(&spec, &objects, sf)?;
         validate_execution(&spec, sf)?;
+        validate_learning(&spec, &database, sf)?;
         Ok(Model {
             sources: sources.clone(),
             digest: sources.digest(),
@@ -323,27 +404,65 @@ fn resolve_objects(
 ) -> Result<Vec<SceneObject>, ScenarioError> {
     use locate::Seg::{Index, Key};
     if spec.objects.is_empty() {
-        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("objects")], "the scene needs at least one object".into()));
+        return Err(ScenarioError::invalid(
+            &sf.path,
+            &sf.text,
+            &[Key("objects")],
+            "the scene needs at least one object".into(),
+        ));
     }
     if spec.objects.len() > u16::MAX as usize {
-        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("objects")], "too many objects".into()));
+        return Err(ScenarioError::invalid(
+            &sf.path,
+            &sf.text,
+            &[Key("objects")],
+            "too many objects".into(),
+        ));
     }
     let mut out: Vec<SceneObject> = Vec::with_capacity(spec.objects.len());
     for (i, o) in spec.objects.iter().enumerate() {
         let at = |field| [Key("objects"), Index(i), Key(field)];
         let Some(class) = database.classes.get(&o.class) else {
             let known: Vec<&str> = database.classes.keys().map(String::as_str).collect();
-            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("class"), format!("unknown object class `{}` (the database has: {})", o.class, known.join(", "))));
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &at("class"),
+                format!(
+                    "unknown object class `{}` (the database has: {})",
+                    o.class,
+                    known.join(", ")
+                ),
+            ));
         };
         if out.iter().any(|p| p.name == o.id) {
-            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("id"), format!("duplicate object id `{}`", o.id)));
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &at("id"),
+                format!("duplicate object id `{}`", o.id),
+            ));
         }
-        if o.position_m.iter().chain([&o.yaw_rad]).any(|v| !v.is_finite()) {
-            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("position_m"), "must be finite".into()));
+        if o.position_m
+            .iter()
+            .chain([&o.yaw_rad])
+            .any(|v| !v.is_finite())
+        {
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &at("position_m"),
+                "must be finite".into(),
+            ));
         }
         let reach = o.position_m.iter().map(|v| v * v).sum::<f64>().sqrt();
         if reach > 3.0 {
-            return Err(ScenarioError::invalid(&sf.path, &sf.text, &at("position_m"), format!("{reach:.2} m from the robot's base: outside any workspace (≤ 3 m)")));
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &at("position_m"),
+                format!("{reach:.2} m from the robot's base: outside any workspace (≤ 3 m)"),
+            ));
         }
         out.push(SceneObject {
             id: i as ObjectId,
@@ -357,13 +476,32 @@ fn resolve_objects(
     Ok(out)
 }
 
-fn validate_task(spec: &ScenarioSpec, objects: &[SceneObject], sf: &SourceFile) -> Result<ObjectId, ScenarioError> {
+fn validate_task(
+    spec: &ScenarioSpec,
+    objects: &[SceneObject],
+    sf: &SourceFile,
+) -> Result<ObjectId, ScenarioError> {
     use locate::Seg::Key;
     let Some(obj) = objects.iter().find(|o| o.name == spec.task.object) else {
-        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("task"), Key("object")], format!("no object `{}` in the scene", spec.task.object)));
+        return Err(ScenarioError::invalid(
+            &sf.path,
+            &sf.text,
+            &[Key("task"), Key("object")],
+            format!("no object `{}` in the scene", spec.task.object),
+        ));
     };
     if !obj.class.has_state(&spec.task.goal_state) {
-        return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("task"), Key("goal_state")], format!("`{}` is not a state of class `{}` (states: {})", spec.task.goal_state, obj.class_name, obj.class.states.join(", "))));
+        return Err(ScenarioError::invalid(
+            &sf.path,
+            &sf.text,
+            &[Key("task"), Key("goal_state")],
+            format!(
+                "`{}` is not a state of class `{}` (states: {})",
+                spec.task.goal_state,
+                obj.class_name,
+                obj.class.states.join(", ")
+            ),
+        ));
     }
     Ok(obj.id)
 }
@@ -371,26 +509,102 @@ fn validate_task(spec: &ScenarioSpec, objects: &[SceneObject], sf: &SourceFile) 
 fn validate_execution(spec: &ScenarioSpec, sf: &SourceFile) -> Result<(), ScenarioError> {
     use locate::Seg::Key;
     let e = &spec.execution;
-    let checks: [(&str, &str, bool, String); 3] = [
-        ("execution", "skill_timeout_s", e.skill_timeout_s > 0.0 && e.skill_timeout_s <= 600.0, format!("must be in (0, 600], got {}", e.skill_timeout_s)),
-        ("execution", "max_attempts", (1..=1000).contains(&e.max_attempts), format!("must be in [1, 1000], got {}", e.max_attempts)),
-        ("execution", "max_sim_time_s", e.max_sim_time_s > 0.0 && e.max_sim_time_s <= 36_000.0, format!("must be in (0, 36000], got {}", e.max_sim_time_s)),
+    let checks: [(&str, &str, bool, String); 5] = [
+        (
+            "execution",
+            "skill_timeout_s",
+            e.skill_timeout_s > 0.0 && e.skill_timeout_s <= 600.0,
+            format!("must be in (0, 600], got {}", e.skill_timeout_s),
+        ),
+        (
+            "execution",
+            "max_attempts",
+            (1..=1000).contains(&e.max_attempts),
+            format!("must be in [1, 1000], got {}", e.max_attempts),
+        ),
+        (
+            "execution",
+            "max_sim_time_s",
+            e.max_sim_time_s > 0.0 && e.max_sim_time_s <= 36_000.0,
+            format!("must be in (0, 36000], got {}", e.max_sim_time_s),
+        ),
+        (
+            "execution",
+            "max_attempts_per_vegetable",
+            (1..=1000).contains(&e.max_attempts_per_vegetable),
+            format!("must be in [1, 1000], got {}", e.max_attempts_per_vegetable),
+        ),
+        (
+            "execution",
+            "contact_force_n",
+            e.contact_force_n > 0.0 && e.contact_force_n <= 20.0,
+            format!("must be in (0, 20] N, got {}", e.contact_force_n),
+        ),
     ];
     for (table, field, ok, msg) in checks {
         if !ok {
-            return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key(table), Key(field)], msg));
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &[Key(table), Key(field)],
+                msg,
+            ));
         }
     }
     let l = &spec.learning;
-    let lchecks: [(&str, bool, String); 4] = [
-        ("alpha", l.alpha > 0.0 && l.alpha <= 1.0, format!("must be in (0, 1], got {}", l.alpha)),
-        ("gamma", (0.0..1.0).contains(&l.gamma), format!("must be in [0, 1), got {}", l.gamma)),
-        ("epsilon", (0.0..=1.0).contains(&l.epsilon), format!("must be in [0, 1], got {}", l.epsilon)),
-        ("force_step_n", l.force_step_n > 0.0, format!("must be > 0, got {}", l.force_step_n)),
+    let lchecks: [(&str, bool, String); 8] = [
+        (
+            "alpha",
+            l.alpha > 0.0 && l.alpha <= 1.0,
+            format!("must be in (0, 1], got {}", l.alpha),
+        ),
+        (
+            "gamma",
+            (0.0..1.0).contains(&l.gamma),
+            format!("must be in [0, 1), got {}", l.gamma),
+        ),
+        (
+            "epsilon",
+            (0.0..=1.0).contains(&l.epsilon),
+            format!("must be in [0, 1], got {}", l.epsilon),
+        ),
+        (
+            "force_step_n",
+            l.force_step_n > 0.0 && l.force_step_n.is_finite(),
+            format!("must be > 0, got {}", l.force_step_n),
+        ),
+        (
+            "first_force_n",
+            l.first_force_n > 0.0 && l.first_force_n <= 50.0,
+            format!("must be in (0, 50] N, got {}", l.first_force_n),
+        ),
+        (
+            "fixed_force_n",
+            l.fixed_force_n > 0.0 && l.fixed_force_n <= 50.0,
+            format!("must be in (0, 50] N, got {}", l.fixed_force_n),
+        ),
+        (
+            "reward_success",
+            l.reward_success > 0.0 && l.reward_success.is_finite(),
+            format!("must be > 0 (paper: c1 > 0), got {}", l.reward_success),
+        ),
+        (
+            "reward_failure",
+            l.reward_failure < 0.0 && l.reward_failure.is_finite(),
+            format!(
+                "must be < 0 (paper: −c2 with c2 > c1), got {}",
+                l.reward_failure
+            ),
+        ),
     ];
     for (field, ok, msg) in lchecks {
         if !ok {
-            return Err(ScenarioError::invalid(&sf.path, &sf.text, &[Key("learning"), Key(field)], msg));
+            return Err(ScenarioError::invalid(
+                &sf.path,
+                &sf.text,
+                &[Key("learning"), Key(field)],
+                msg,
+            ));
         }
     }
     Ok(())

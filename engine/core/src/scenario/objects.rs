@@ -17,7 +17,10 @@ pub enum ObjectKind {
     Fixture,
 }
 
-/// Geometric primitive of a class. Produce is a capsule lying along its yaw axis.
+/// Geometric primitive of a class. Produce is a capsule lying along its yaw axis (a round
+/// fruit is a capsule whose length is about its diameter); a cylinder stands upright (a bowl,
+/// a cup: `radius_m`, height `length_m`); a box has `size_m` in its yawed frame (a tool's box is
+/// [length, blade width, thickness], its length along the hand's pointing direction when held).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Shape {
@@ -49,7 +52,7 @@ pub struct ObjectClass {
     /// Capsule/sphere/cylinder radius.
     #[serde(default)]
     pub radius_m: f64,
-    /// Capsule/cylinder length (end to end) or box x extent.
+    /// Capsule length (end to end) or cylinder height.
     #[serde(default)]
     pub length_m: f64,
     /// Box extents (x, y, z), for boxes.
@@ -127,7 +130,10 @@ impl ObjectDatabase {
             }
             match c.shape {
                 Shape::Capsule | Shape::Cylinder if c.radius_m <= 0.0 || c.length_m <= 0.0 => {
-                    return bad("radius_m", "a capsule needs radius_m > 0 and length_m > 0".into());
+                    return bad(
+                        "radius_m",
+                        "a capsule needs radius_m > 0 and length_m > 0".into(),
+                    );
                 }
                 Shape::Capsule if c.length_m < 2.0 * c.radius_m => {
                     return bad(

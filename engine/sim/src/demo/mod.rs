@@ -1,0 +1,322 @@
+//! The demonstration (paper §IV-A, DESIGN §8): a [`DemoPlan`] compiled once from the model —
+//! the synthetic demonstrator's script (rendered through the Kinect v2 model, [`kinect`]) or a
+//! recorded CSV (parsed by `lfd_core::scenario::csv`) — that yields the demonstration frame by
+//! frame as a pure function of the frame index, the seed and the demo stream's position, plus
+//! the synthetic demonstration's ground truth (contact flips and labelled segments) for the
+//! evaluation of the inference. It owns the demonstrator; it must not infer anything, and it
+//! reads no file: the CSV arrives as text in `model.sources.demo_csv`.
+
+pub mod kinect;
+pub mod script;
+
+use lfd_core::event::{
+    DemoFramePerceived, DemoSource, DemoStarted, ObjectDetection, SkeletonJoint,
+};
+use lfd_core::scenario::csv::{self, CsvError, RecordedDemo};
+use lfd_core::scenario::demo::{DemoSpec, KinectNoise};
+use lfd_core::scenario::{Model, ScenarioError};
+use lfd_core::types::CAMERA_HZ;
+
+pub use script::{GroundTruthContact, GroundTruthSegment, Script, Truth};
+
+use crate::infer::geometry::V3;
+
+/// Why a demonstration cannot be compiled.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DemoError {
+    #[error("{0}")]
+    Scenario(#[from] ScenarioError),
+    #[error("{0}")]
+    Csv(#[from] CsvError),
+    #[error("{scenario}: the demonstration is recorded (demo.csv = \"{csv}\") but the caller loaded no CSV text for it")]
+    MissingCsv { scenario: String, csv: String },
+    #[error("{scenario}: demo.steps: the script lasts {seconds:.1} s; a demonstration lasts at most {max_s} s")]
+    TooLong {
+        scenario: String,
+        seconds: f64,
+        max_s: f64,
+    },
+}
+
+/// The synthetic source.
+#[derive(Debug, Clone, PartialEq)]
+struct Synthetic {
+    script: Script,
+    noise: KinectNoise,
+    camera: V3,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Source {
+    Synthetic(Box<Synthetic>),
+    Recorded(Vec<DemoFramePerceived>),
+}
+
+/// The compiled demonstration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DemoPlan {
+    started: DemoStarted,
+    source: Source,
+    ground_truth: Vec<GroundTruthContact>,
+    ground_truth_segments: Vec<GroundTruthSegment>,
+}
+
+impl DemoPlan {
+    /// Validates the scenario's demonstration against the scene and compiles it.
+    pub fn compile(model: &Model) -> Result<DemoPlan, DemoError> {
+        let sf = &model.sources.scenario;
+        model
+            .spec
+            .demo
+            .validate(&sf.path, &sf.text, &model.objects)?;
+        match &model.spec.demo {
+            DemoSpec::Synthetic(demo) => {
+                let total_s: f64 = demo.steps.iter().map(|s| s.duration_s).sum();
+                if total_s > script::MAX_DEMO_S {
+                    return Err(DemoError::TooLong {
+                        scenario: sf.path.clone(),
+                        seconds: total_s,
+                        max_s: script::MAX_DEMO_S,
+                    });
+                }
+                let script = Script::compile(model, demo);
+                let (ground_truth, ground_truth_segments) = script.ground_truth();
+                let started = DemoStarted {
+                    source: DemoSource::Synthetic,
+                    frame_count: script.frame_count(),
+                    rate_hz: CAMERA_HZ as f64,
+                };
+                Ok(DemoPlan {
+                    started,
+                    source: Source::Synthetic(Box::new(Synthetic {
+                        script,
+                        noise: demo.noise.clone(),
+                        camera: V3::from(model.spec.camera.position_m),
+                    })),
+                    ground_truth,
+                    ground_truth_segments,
+                })
+            }
+            DemoSpec::Recorded { csv } => {
+                let Some(file) = &model.sources.demo_csv else {
+                    return Err(DemoError::MissingCsv {
+                        scenario: sf.path.clone(),
+                        csv: csv.clone(),
+                    });
+                };
+                let rec = csv::parse(&file.path, &file.text, &model.objects)?;
+                Ok(DemoPlan::recorded(file.path.clone(), &rec))
+            }
+        }
+    }
+
+    fn recorded(path: String, rec: &RecordedDemo) -> DemoPlan {
+        let frames: Vec<DemoFramePerceived> = rec
+            .frames
+            .iter()
+            .enumerate()
+            .map(|(k, f)| DemoFramePerceived {
+                frame: k as u32,
+                frame_time_ns: f.t_ns,
+                joints: f
+                    .joints
+                    .iter()
+                    .map(|(j, p)| SkeletonJoint {
+                        joint: *j,
+                        position_m: *p,
+                    })
+                    .collect(),
+                objects: f
+                    .objects
+                    .iter()
+                    .filter_map(|o| {
+                        o.centroid_m.map(|c| ObjectDetection {
+                            object: o.object,
+                            centroid_m: c,
+                            state: o.state.clone().unwrap_or_default(),
+                            confidence: 1.0,
+                        })
+                    })
+                    .collect(),
+                rng_demo_word_pos: 0,
+            })
+            .collect();
+        DemoPlan {
+            started: DemoStarted {
+                source: DemoSource::Recorded { path },
+                frame_count: frames.len() as u32,
+                rate_hz: rec.rate_hz,
+            },
+            source: Source::Recorded(frames),
+            ground_truth: Vec::new(),
+            ground_truth_segments: Vec::new(),
+        }
+    }
+
+    /// The `DemoStarted` event: source, frame count and rate.
+    pub fn started(&self) -> DemoStarted {
+        self.started.clone()
+    }
+
+    /// Frame `k` (0-based). Pure in (k, seed, rng_demo_word_pos): the synthetic source draws
+    /// only from the demo stream at that position and returns the position after its draws; a
+    /// recording draws nothing and returns the position unchanged. Past the last frame the
+    /// synthetic demonstrator holds its final pose and a recording repeats its last row.
+    pub fn frame(&self, k: u32, seed: u64, rng_demo_word_pos: u128) -> DemoFramePerceived {
+        match &self.source {
+            Source::Synthetic(s) => {
+                kinect::render(&s.script, &s.noise, s.camera, k, seed, rng_demo_word_pos)
+            }
+            Source::Recorded(frames) => {
+                let mut f = frames.get(k as usize).or(frames.last()).cloned().unwrap_or(
+                    DemoFramePerceived {
+                        frame: k,
+                        frame_time_ns: 0,
+                        joints: Vec::new(),
+                        objects: Vec::new(),
+                        rng_demo_word_pos: 0,
+                    },
+                );
+                f.frame = k;
+                f.rng_demo_word_pos = rng_demo_word_pos;
+                f
+            }
+        }
+    }
+
+    /// Ground-truth contact flips of a synthetic demonstration (empty for a recording).
+    pub fn ground_truth(&self) -> Vec<GroundTruthContact> {
+        self.ground_truth.clone()
+    }
+
+    /// Ground-truth segments with the script's skill labels (empty for a recording).
+    pub fn ground_truth_segments(&self) -> Vec<GroundTruthSegment> {
+        self.ground_truth_segments.clone()
+    }
+
+    /// The synthetic demonstrator's script (None for a recording).
+    pub fn script(&self) -> Option<&Script> {
+        match &self.source {
+            Source::Synthetic(s) => Some(&s.script),
+            Source::Recorded(_) => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use lfd_core::scenario::{Model, SourceFile, Sources};
+    use lfd_core::types::ContactFeature;
+
+    use super::*;
+
+    fn cucumber() -> Model {
+        let f = |path: &str, text: &str| SourceFile {
+            path: path.into(),
+            text: text.into(),
+        };
+        let sources = Sources {
+            scenario: f(
+                "cucumber.toml",
+                include_str!("../../../../scenarios/cucumber.toml"),
+            ),
+            database: f(
+                "objects.toml",
+                include_str!("../../../../scenarios/objects.toml"),
+            ),
+            robot: f("robots/baxter_right_arm.urdf", ""),
+            skills: f(
+                "skills/skills.csv",
+                include_str!("../../../../scenarios/skills/skills.csv"),
+            ),
+            demo_csv: None,
+        };
+        Model::compile(&sources, None).unwrap()
+    }
+
+    #[test]
+    fn cucumber_truth_touches_strokes_peels_and_lifts() {
+        let m = cucumber();
+        let plan = DemoPlan::compile(&m).unwrap();
+        let gt = plan.ground_truth();
+        let cuc = m.object_by_name("cucumber").unwrap().id;
+        // Exactly the touch and the lift-off of the blade on the cucumber.
+        assert_eq!(gt.len(), 2, "{gt:?}");
+        assert!(gt
+            .iter()
+            .all(|g| g.feature == ContactFeature::Psi && g.objects == vec![cuc]));
+        assert!(gt[0].value && !gt[1].value);
+        // The stroke's strip passes 10% of the visible surface before it ends.
+        let script = plan.script().unwrap();
+        let end_of_stroke = gt[1].t_ns;
+        assert_eq!(script.states_at(end_of_stroke)[cuc as usize], "peeled");
+        assert_eq!(script.states_at(gt[0].t_ns)[cuc as usize], "unpeeled");
+        let labels: Vec<_> = plan
+            .ground_truth_segments()
+            .iter()
+            .map(|s| s.skill)
+            .collect();
+        use lfd_core::types::Skill::*;
+        assert_eq!(
+            labels,
+            vec![Some(Approach), Some(MoveWithContact), Some(Retract)]
+        );
+    }
+
+    #[test]
+    fn frames_draw_from_the_demo_stream_after_the_run_words() {
+        let m = cucumber();
+        let plan = DemoPlan::compile(&m).unwrap();
+        let f0 = plan.frame(0, 3, 0);
+        assert!(f0.rng_demo_word_pos > kinect::RUN_WORDS);
+        let f1 = plan.frame(1, 3, f0.rng_demo_word_pos);
+        assert!(f1.rng_demo_word_pos > f0.rng_demo_word_pos);
+        assert_eq!(plan.frame(1, 3, f0.rng_demo_word_pos), f1);
+        assert_eq!(f0.objects.len(), 3);
+        assert_eq!(
+            plan.started().frame_count,
+            script::frame_at_or_after(plan.script().unwrap().duration_ns) + 1
+        );
+    }
+
+    #[test]
+    fn a_bad_script_names_its_line() {
+        let mut m = cucumber();
+        let text = m.sources.scenario.text.replacen(
+            "action = \"stroke\"\nobject = \"cucumber\"",
+            "action = \"stroke\"\nobject = \"cucumbr\"",
+            1,
+        );
+        m.sources.scenario.text = text.clone();
+        m.spec = toml_spec(&text);
+        let e = DemoPlan::compile(&m).unwrap_err().to_string();
+        assert!(
+            e.contains("cucumber.toml:") && e.contains("demo.steps[2].object: no object `cucumbr`"),
+            "{e}"
+        );
+    }
+
+    fn toml_spec(text: &str) -> lfd_core::scenario::ScenarioSpec {
+        let sources = Sources {
+            scenario: SourceFile {
+                path: "x".into(),
+                text: text.into(),
+            },
+            database: SourceFile {
+                path: "objects.toml".into(),
+                text: include_str!("../../../../scenarios/objects.toml").into(),
+            },
+            robot: SourceFile {
+                path: "r".into(),
+                text: String::new(),
+            },
+            skills: SourceFile {
+                path: "s".into(),
+                text: String::new(),
+            },
+            demo_csv: None,
+        };
+        // Model::compile does not look at the demo's object names; its spec is what we need.
+        Model::compile(&sources, None).map(|m| m.spec).unwrap()
+    }
+}

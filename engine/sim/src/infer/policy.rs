@@ -1,0 +1,235 @@
+//! The policy Π = [(Cᵢ, s*ᵢ, Θᵢ)] (paper §III-A): the classified segments in order with the
+//! transition skills inserted between consecutive classes, and the goal state of every step.
+//! It owns the transition rules and the goal-state rules; it must not classify.
+//!
+//! Transition rules (a transition's Θ is "based on C_{i−1} and C_{i+1}": it has no segment of
+//! its own, acts on the next segment's object, and its goal is that object's state at the start
+//! of C_{i+1}):
+//! 1. → `move_with_contact` from anything but `move_to_contact`, `move_with_contact` or
+//!    `guarded_move`: insert `move_to_contact` (move with contact tracks a contact trajectory
+//!    under a force set-point and must start in contact; paper §IV: approach → move to contact →
+//!    contact trajectory).
+//! 2. `approach` | `visual_servoing` | `guarded_move` → `transport` in the hand (ψ = 1): insert
+//!    `grasp` (the grasp was too short to be its own segment).
+//! 3. `transport` in the hand (ψ = 1) → `retract` | `approach` | `visual_servoing`: insert
+//!    `release`.
+//!
+//! Goal states: with states in the demonstration, s*ᵢ is the state at the segment's end of the
+//! segment's object — or, when that object's state did not change but another's did during
+//! the segment (a bowl becomes `filled` as the apple is released into it; a spoon becomes
+//! `loaded` in a scoop), that other object's (the φ partner first, then the task object, then by
+//! id). Without states (a recording without `state.<id>` columns) the goal comes from the
+//! scenario's `[task]`: the step of the last contact segment that involves the task object
+//! (as its object or its φ partner) and every later step on it get the task's goal state; every
+//! other step its object's initial state.
+
+use lfd_core::event::{PolicyInferred, PolicyStep};
+use lfd_core::scenario::Model;
+use lfd_core::types::{ObjectId, Skill};
+
+use super::pik::Tracks;
+use super::segment::Segment;
+
+/// The transition skill between two consecutive segments, if any (rules in the module doc).
+pub fn transition(prev: &Segment, next: &Segment) -> Option<Skill> {
+    let (p, n) = (prev.event.skill, next.event.skill);
+    if n == Skill::MoveWithContact
+        && !matches!(
+            p,
+            Skill::MoveToContact | Skill::MoveWithContact | Skill::GuardedMove
+        )
+    {
+        return Some(Skill::MoveToContact);
+    }
+    if n == Skill::Transport
+        && next.event.psi
+        && matches!(
+            p,
+            Skill::Approach | Skill::VisualServoing | Skill::GuardedMove
+        )
+    {
+        return Some(Skill::Grasp);
+    }
+    if p == Skill::Transport
+        && prev.event.psi
+        && matches!(n, Skill::Retract | Skill::Approach | Skill::VisualServoing)
+    {
+        return Some(Skill::Release);
+    }
+    None
+}
+
+/// The state of object `o` as seen at frame `k`: the last label at or before k, else the first
+/// after, else the class's initial state.
+fn state_at(model: &Model, tr: &Tracks, o: ObjectId, k: usize) -> String {
+    let labels = &tr.states[o as usize];
+    let k = k.min(labels.len().saturating_sub(1));
+    labels[..=k]
+        .iter()
+        .rev()
+        .find(|s| !s.is_empty())
+        .or_else(|| labels[k..].iter().find(|s| !s.is_empty()))
+        .cloned()
+        .unwrap_or_else(|| model.object(o).class.initial_state().to_string())
+}
+
+/// The policy and, per step, the object its goal state belongs to.
+pub fn policy(
+    model: &Model,
+    tr: &Tracks,
+    segs: &[Segment],
+) -> (PolicyInferred, Vec<Option<ObjectId>>) {
+    let has_states = tr.states.iter().any(|v| v.iter().any(|s| !s.is_empty()));
+    // (skill, object, segment index (0-based) or None, the segment index it precedes/is)
+    let mut plan: Vec<(Skill, Option<ObjectId>, Option<usize>, usize)> = Vec::new();
+    for (i, seg) in segs.iter().enumerate() {
+        if i > 0 {
+            if let Some(t) = transition(&segs[i - 1], seg) {
+                plan.push((t, seg.event.object, None, i));
+            }
+        }
+        plan.push((seg.event.skill, seg.event.object, Some(i), i));
+    }
+    let mut steps = Vec::with_capacity(plan.len());
+    let mut goal_objects = Vec::with_capacity(plan.len());
+    if has_states {
+        for &(skill, object, seg, at) in &plan {
+            let (goal_object, goal_state) = match (seg, object) {
+                (None, Some(o)) => (
+                    Some(o),
+                    state_at(model, tr, o, segs[at].event.frame_start as usize),
+                ),
+                (Some(i), Some(o)) => {
+                    let (s, e) = (
+                        segs[i].event.frame_start as usize,
+                        segs[i].event.frame_end as usize,
+                    );
+                    let before = |p: ObjectId| {
+                        if s == 0 {
+                            state_at(model, tr, p, 0)
+                        } else {
+                            state_at(model, tr, p, s - 1)
+                        }
+                    };
+                    let changed = |p: ObjectId| before(p) != state_at(model, tr, p, e);
+                    let others = segs[i]
+                        .partner_end
+                        .into_iter()
+                        .chain([model.task_object])
+                        .chain((0..model.objects.len()).map(|p| p as ObjectId));
+                    let g = if changed(o) {
+                        o
+                    } else {
+                        others
+                            .into_iter()
+                            .find(|&p| p != o && changed(p))
+                            .unwrap_or(o)
+                    };
+                    (Some(g), state_at(model, tr, g, e))
+                }
+                (_, None) => (None, String::new()),
+            };
+            goal_objects.push(goal_object);
+            steps.push(PolicyStep {
+                skill,
+                object,
+                goal_state,
+                segment: seg.map(|i| i as u32 + 1),
+                transition: seg.is_none(),
+            });
+        }
+    } else {
+        let task = model.task_object;
+        let goal = model.spec.task.goal_state.clone();
+        let involves =
+            |seg: &Segment| seg.event.object == Some(task) || seg.partner_end == Some(task);
+        let last = segs.iter().rposition(|s| s.event.psi && involves(s));
+        for (n, &(skill, object, seg, at)) in plan.iter().enumerate() {
+            let reached = match last {
+                Some(j) => seg.is_some_and(|i| i >= j) || (seg.is_none() && at > j),
+                None => n + 1 == plan.len(),
+            };
+            let on_task = object == Some(task) || seg.is_some_and(|i| involves(&segs[i]));
+            let (g, state) = if reached && on_task {
+                (Some(task), goal.clone())
+            } else {
+                match object {
+                    Some(o) => (Some(o), model.object(o).class.initial_state().to_string()),
+                    None => (None, String::new()),
+                }
+            };
+            goal_objects.push(g);
+            steps.push(PolicyStep {
+                skill,
+                object,
+                goal_state: state,
+                segment: seg.map(|i| i as u32 + 1),
+                transition: seg.is_none(),
+            });
+        }
+    }
+    (
+        PolicyInferred {
+            steps,
+            goal_from_task_context: !has_states,
+        },
+        goal_objects,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use lfd_core::event::SegmentClassified;
+
+    use super::*;
+    use crate::infer::tree::Features;
+
+    fn seg(skill: Skill, psi: bool) -> Segment {
+        Segment {
+            event: SegmentClassified {
+                index: 1,
+                frame_start: 0,
+                frame_end: 1,
+                object: Some(0),
+                psi,
+                phi: false,
+                u_x: false,
+                u_y: false,
+                skill,
+                relative_trajectory_m: Vec::new(),
+                end_state: String::new(),
+            },
+            tool: None,
+            partner_end: None,
+            features: Features {
+                psi,
+                phi: false,
+                u_x: false,
+                prev: None,
+                kind: None,
+                tool: false,
+            },
+        }
+    }
+
+    #[test]
+    fn transitions_follow_the_rules() {
+        use Skill::*;
+        let t = |a: Skill, pa: bool, b: Skill, pb: bool| transition(&seg(a, pa), &seg(b, pb));
+        assert_eq!(
+            t(Approach, false, MoveWithContact, true),
+            Some(MoveToContact)
+        );
+        assert_eq!(t(GuardedMove, false, MoveWithContact, true), None);
+        assert_eq!(t(MoveToContact, true, MoveWithContact, true), None);
+        assert_eq!(t(Approach, false, Transport, true), Some(Grasp));
+        assert_eq!(
+            t(Scoop, true, Transport, false),
+            None,
+            "a spoon's transport needs no grasp"
+        );
+        assert_eq!(t(Transport, true, Retract, false), Some(Release));
+        assert_eq!(t(Transport, false, Unscoop, true), None);
+        assert_eq!(t(Approach, false, Grasp, true), None);
+    }
+}

@@ -1,0 +1,285 @@
+//! The learner (paper §III-D, §IV-D; DESIGN §8): the stiffness clusters, the action sets, the
+//! choice of each attempt's action and the Q-learning update. It is pure: it reads the
+//! learner's part of the State (tables, the vegetable's evaluated attempts) and the scenario's
+//! `[learning]` table and returns facts (`ClustersAssigned`, `ActionAdded`, `QUpdated`) and
+//! choices; it must not touch the world, the controllers or the State (the reducer folds what it
+//! returns). Its only randomness is the exploration stream (`Stream::Explore`) at the position
+//! the caller passes, and it returns the position after drawing.
+//!
+//! Methods (`learning.method`):
+//! - `paper` — greedy towards the skill goal: the first attempt on a vegetable exploits the best
+//!   action of its cluster's table; after a failure it explores: with probability 1−ε it adds a
+//!   new action (0.3 N above the strongest) and tries it, with ε it retries a uniformly random
+//!   existing one. Learning on a vegetable stops at its first success. Ties of the best Q value go
+//!   to the newest action: actions are added in increasing force, and the paper's premise is that
+//!   the most recently added (strongest) action is the one most likely to complete the task.
+//! - `epsilon_greedy` — plain ε-greedy Q-learning over the fixed grid `grid_n` (all actions exist
+//!   from the start): with ε a uniformly random action, else the best, ties broken uniformly at
+//!   random (no force-ordering prior: that is what makes it the plain baseline).
+//! - `fixed` — one action at `fixed_force_n`, no choice and no Q update.
+//! - `signature` (ours) — like `paper` for the first attempt on a vegetable; after a failure the
+//!   next force comes from the failed attempts' force signatures ([`signature`]).
+
+pub mod kmeans;
+pub mod signature;
+
+use lfd_core::event::{ActionAdded, ActionChoice, AttemptEvaluated, QUpdated};
+use lfd_core::scenario::{LearningSpec, Method};
+use lfd_core::state::QTable;
+use lfd_core::types::Skill;
+
+use crate::rng::{Stream, StreamRng};
+
+pub use kmeans::{assign_clusters, cluster_of, kmeans_1d};
+
+/// The actions every cluster starts with, for `n_clusters` clusters.
+pub fn initial_actions(spec: &LearningSpec, skill: Skill, n_clusters: u8) -> Vec<ActionAdded> {
+    let forces: Vec<f64> = match spec.method {
+        Method::Paper | Method::Signature => vec![spec.first_force_n],
+        Method::EpsilonGreedy => spec.grid_n.clone(),
+        Method::Fixed => vec![spec.fixed_force_n],
+    };
+    (0..n_clusters)
+        .flat_map(|cluster| {
+            forces.iter().enumerate().map(move |(i, f)| ActionAdded {
+                cluster,
+                skill,
+                action: i as u32,
+                target_force_n: *f,
+            })
+        })
+        .collect()
+}
+
+/// The reward of an attempt (paper §IV-D: +2 on reaching the goal state, −5 otherwise).
+pub fn reward(spec: &LearningSpec, goal_reached: bool) -> f64 {
+    if goal_reached {
+        spec.reward_success
+    } else {
+        spec.reward_failure
+    }
+}
+
+/// The Q-learning update `Q(s,a) ← Q(s,a) + α[r + γ·max_a' Q(s',a') − Q(s,a)]` on `table`
+/// (cluster `cluster`). Returns None when s, s' or a is outside the table.
+#[allow(clippy::too_many_arguments)]
+pub fn q_update(
+    table: &QTable,
+    cluster: u8,
+    s: u16,
+    a: u32,
+    r: f64,
+    s_next: u16,
+    alpha: f64,
+    gamma: f64,
+) -> Option<QUpdated> {
+    let q_old = *table.q.get(s as usize)?.get(a as usize)?;
+    let next_row = table.q.get(s_next as usize)?;
+    let max_next = next_row.iter().copied().reduce(f64::max).unwrap_or(0.0);
+    let q_new = q_old + alpha * (r + gamma * max_next - q_old);
+    Some(QUpdated {
+        cluster,
+        s,
+        a,
+        r,
+        s_next,
+        alpha,
+        gamma,
+        q_old,
+        q_new,
+    })
+}
+
+/// The best action of row `s` (ties: the newest); None for an empty row.
+pub fn best_action_newest(table: &QTable, s: u16) -> Option<u32> {
+    let row = table.q.get(s as usize)?;
+    let mut best: Option<(u32, f64)> = None;
+    for (a, q) in row.iter().enumerate() {
+        if best.is_none_or(|(_, b)| *q >= b) {
+            best = Some((a as u32, *q));
+        }
+    }
+    best.map(|(a, _)| a)
+}
+
+/// What the learner needs to choose an attempt's action.
+#[derive(Debug, Clone)]
+pub struct ChoiceInput<'a> {
+    pub spec: &'a LearningSpec,
+    /// The skill whose action is learnt (the contact skill).
+    pub skill: Skill,
+    pub cluster: u8,
+    pub table: &'a QTable,
+    /// The attempt's Q-learning state.
+    pub s: u16,
+    /// This vegetable's evaluated attempts, oldest first (empty: its first attempt).
+    pub history: &'a [AttemptEvaluated],
+    /// Every evaluated attempt on the cluster's vegetables, oldest first.
+    pub cluster_history: &'a [AttemptEvaluated],
+    pub seed: u64,
+    /// The exploration stream's word position before the choice.
+    pub rng_explore_word_pos: u128,
+}
+
+/// The learner's choice of an attempt's action.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Choice {
+    /// A new action to add to the cluster's set before the attempt starts.
+    pub added: Option<ActionAdded>,
+    pub action: u32,
+    pub target_force_n: f64,
+    pub choice: ActionChoice,
+    /// The exploration stream's word position after the choice.
+    pub rng_explore_word_pos: u128,
+}
+
+/// Why the learner cannot choose (the table is empty: the initial actions were not added).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LearnError {
+    #[error(
+        "cluster {cluster}: the action set is empty (the initial ActionAdded facts are missing)"
+    )]
+    EmptyTable { cluster: u8 },
+    #[error("cluster {cluster}: no Q row for state {s}")]
+    NoState { cluster: u8, s: u16 },
+}
+
+/// Chooses the action of the next attempt.
+pub fn choose(input: &ChoiceInput<'_>) -> Result<Choice, LearnError> {
+    let ChoiceInput {
+        spec,
+        table,
+        cluster,
+        s,
+        ..
+    } = *input;
+    let n = table.actions.len() as u32;
+    if n == 0 {
+        return Err(LearnError::EmptyTable { cluster });
+    }
+    if table
+        .q
+        .get(s as usize)
+        .is_none_or(|row| row.len() as u32 != n)
+    {
+        return Err(LearnError::NoState { cluster, s });
+    }
+    let mut rng = StreamRng::at(input.seed, Stream::Explore, input.rng_explore_word_pos);
+    let force = |a: u32| table.actions[a as usize].target_force_n;
+    let pick = |action: u32, choice: ActionChoice, rng: &StreamRng| Choice {
+        added: None,
+        action,
+        target_force_n: force(action),
+        choice,
+        rng_explore_word_pos: rng.word_pos(),
+    };
+    let add = |f: f64, choice: ActionChoice, rng: &StreamRng| Choice {
+        added: Some(ActionAdded {
+            cluster,
+            skill: input.skill,
+            action: n,
+            target_force_n: f,
+        }),
+        action: n,
+        target_force_n: f,
+        choice,
+        rng_explore_word_pos: rng.word_pos(),
+    };
+    let first_on_vegetable = input.history.is_empty();
+    Ok(match spec.method {
+        Method::Fixed => pick(0, ActionChoice::Fixed, &rng),
+        Method::EpsilonGreedy => {
+            if rng.chance(spec.epsilon) {
+                let a = rng.below(n);
+                pick(a, ActionChoice::ExploreRandom, &rng)
+            } else {
+                let row = &table.q[s as usize];
+                let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let ties: Vec<u32> = (0..n).filter(|a| row[*a as usize] == best).collect();
+                let a = if ties.len() > 1 {
+                    ties[rng.below(ties.len() as u32) as usize]
+                } else {
+                    ties[0]
+                };
+                pick(a, ActionChoice::Exploit, &rng)
+            }
+        }
+        Method::Paper if first_on_vegetable => {
+            let a = best_action_newest(table, s).unwrap_or(0);
+            pick(a, ActionChoice::Exploit, &rng)
+        }
+        Method::Paper => {
+            if rng.chance(spec.epsilon) {
+                let a = rng.below(n);
+                pick(a, ActionChoice::ExploreRandom, &rng)
+            } else {
+                let strongest = table
+                    .actions
+                    .iter()
+                    .map(|a| a.target_force_n)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                add(
+                    strongest + spec.force_step_n,
+                    ActionChoice::ExploreNew,
+                    &rng,
+                )
+            }
+        }
+        Method::Signature => {
+            match signature::choose(
+                table,
+                s,
+                input.history,
+                input.cluster_history,
+                spec.force_step_n,
+            ) {
+                signature::SignatureChoice::Existing(a) => {
+                    let c = if first_on_vegetable {
+                        ActionChoice::Exploit
+                    } else {
+                        ActionChoice::ExploreRandom
+                    };
+                    pick(a, c, &rng)
+                }
+                signature::SignatureChoice::New(f) => add(f, ActionChoice::ExploreNew, &rng),
+            }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(forces: &[f64], q: &[f64]) -> QTable {
+        QTable {
+            actions: forces
+                .iter()
+                .enumerate()
+                .map(|(i, f)| ActionAdded {
+                    cluster: 0,
+                    skill: Skill::MoveWithContact,
+                    action: i as u32,
+                    target_force_n: *f,
+                })
+                .collect(),
+            q: vec![q.to_vec(), vec![0.0; q.len()]],
+        }
+    }
+
+    #[test]
+    fn q_update_is_the_bellman_step() {
+        let t = table(&[0.5, 0.8], &[-2.5, 0.0]);
+        let u = q_update(&t, 0, 0, 0, -5.0, 0, 0.5, 0.3).unwrap();
+        // −2.5 + 0.5·(−5 + 0.3·max(−2.5, 0) − (−2.5)) = −2.5 + 0.5·(−2.5) = −3.75
+        assert_eq!(u.q_new, -3.75);
+        assert_eq!(u.q_old, -2.5);
+        assert!(q_update(&t, 0, 2, 0, 1.0, 0, 0.5, 0.3).is_none());
+    }
+
+    #[test]
+    fn ties_go_to_the_newest() {
+        let t = table(&[0.5, 0.8, 1.1], &[0.0, -1.0, 0.0]);
+        assert_eq!(best_action_newest(&t, 0), Some(2));
+    }
+}

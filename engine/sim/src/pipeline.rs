@@ -1,0 +1,179 @@
+//! The run's top level: [`Sim`] (the compiled, immutable parts of a run beside the core
+//! `Model`), [`decide`] (which proposes the next batch of events from the State, never writing
+//! it) and [`run`] (the loop that numbers, folds and hands each event to a sink). The loop is
+//! the same for a live run, a re-simulation (`replay --verify`) and a resumed run.
+
+use lfd_core::event::{DemoStarted, RunStarted};
+use lfd_core::state::Phase;
+use lfd_core::{
+    reduce, Envelope, Event, Model, Proposed, ReduceError, State, ENGINE_VERSION, SCHEMA_VERSION,
+};
+
+use crate::demo::{DemoError, DemoPlan};
+use crate::dynamics::{ArmError, ArmModel};
+use crate::infer::{InferError, InferModel};
+use crate::world::{WorldError, WorldModel};
+
+/// The URDF link whose frame is the arm's tip.
+pub const TIP_LINK: &str = "right_hand";
+
+/// Why a model could not be compiled or a run could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    #[error("{file}: {source}")]
+    Arm { file: String, source: Box<ArmError> },
+    #[error("{0}")]
+    World(Box<WorldError>),
+    #[error("{0}")]
+    Demo(Box<DemoError>),
+    #[error("{0}")]
+    Infer(Box<InferError>),
+}
+
+// Boxed: the errors carry file names and messages, and a large `Err` would be copied through
+// every `decide` call of the 1 kHz loop.
+impl From<WorldError> for SimError {
+    fn from(e: WorldError) -> Self {
+        SimError::World(Box::new(e))
+    }
+}
+impl From<DemoError> for SimError {
+    fn from(e: DemoError) -> Self {
+        SimError::Demo(Box::new(e))
+    }
+}
+impl From<InferError> for SimError {
+    fn from(e: InferError) -> Self {
+        SimError::Infer(Box::new(e))
+    }
+}
+
+/// Everything compiled once per run, beside the core model.
+#[derive(Debug)]
+pub struct Sim {
+    pub model: Model,
+    pub world: WorldModel,
+    pub demo: DemoPlan,
+    pub infer: InferModel,
+}
+
+impl Sim {
+    /// Compiles the arm, the world, the demonstration and the classifier.
+    pub fn compile(model: Model) -> Result<Sim, SimError> {
+        let robot = &model.sources.robot;
+        let arm = ArmModel::from_urdf(&robot.text, TIP_LINK).map_err(|source| SimError::Arm {
+            file: robot.path.clone(),
+            source: Box::new(source),
+        })?;
+        let world = WorldModel::compile(&model, arm)?;
+        let demo = DemoPlan::compile(&model)?;
+        let infer = InferModel::compile(&model)?;
+        Ok(Sim {
+            model,
+            world,
+            demo,
+            infer,
+        })
+    }
+}
+
+/// The next batch of events. Reads `state`, never writes it.
+pub fn decide(sim: &Sim, state: &State) -> Result<Vec<Proposed>, SimError> {
+    let at = |event| Proposed {
+        sim_time_ns: state.sim_time_ns,
+        event,
+    };
+    let model = &sim.model;
+    Ok(match state.phase {
+        Phase::Start => vec![at(Event::RunStarted(RunStarted {
+            schema_version: SCHEMA_VERSION,
+            engine_version: ENGINE_VERSION.to_string(),
+            model_digest: model.digest,
+            seed: model.seed,
+            scenario_name: model.spec.name.clone(),
+        }))],
+        Phase::Demo if state.demo.source.is_none() => {
+            let started: DemoStarted = sim.demo.started();
+            vec![at(Event::DemoStarted(started))]
+        }
+        Phase::Demo => {
+            let k = state.demo.frames.len() as u32;
+            let frame = sim.demo.frame(k, state.seed, state.rng.demo);
+            let t = frame.frame_time_ns.max(state.sim_time_ns);
+            vec![Proposed {
+                sim_time_ns: t,
+                event: Event::DemoFramePerceived(frame),
+            }]
+        }
+        Phase::Inference => {
+            let inf = crate::infer::infer(model, &sim.infer, &state.demo)?;
+            let mut out: Vec<Proposed> =
+                Vec::with_capacity(inf.piks.len() + inf.segments.len() + 1);
+            out.extend(inf.piks.into_iter().map(|p| at(Event::PikDetected(p))));
+            out.extend(
+                inf.segments
+                    .into_iter()
+                    .map(|s| at(Event::SegmentClassified(s))),
+            );
+            out.push(at(Event::PolicyInferred(inf.policy)));
+            out
+        }
+        Phase::Execution => {
+            let mut out = Vec::with_capacity(8);
+            crate::exec::decide_execution(model, &sim.world, state, &mut out);
+            out
+        }
+        Phase::Finished => Vec::new(),
+    })
+}
+
+/// Why a run stopped early.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError<E: std::error::Error + 'static> {
+    #[error("{0}")]
+    Sim(#[from] SimError),
+    #[error(
+        "reducer rejected an event decide proposed (a bug; reproduce with seed={seed}): {source}"
+    )]
+    Reduce { seed: u64, source: ReduceError },
+    #[error("decide proposed nothing in phase {0:?} (a bug)")]
+    Stalled(Phase),
+    #[error("the run exceeded {0} events without finishing")]
+    TooLong(u64),
+    #[error("{0}")]
+    Sink(E),
+}
+
+/// An upper bound on the events of one run (every loop is bounded).
+pub const MAX_EVENTS: u64 = 200_000_000;
+
+/// Runs from `state` until `RunFinished`: decide, number, fold, hand to the sink (with the
+/// State after the event). The sink writes the log; a failing sink stops the run.
+pub fn run<E, F>(sim: &Sim, state: &mut State, mut sink: F) -> Result<(), RunError<E>>
+where
+    E: std::error::Error + 'static,
+    F: FnMut(&Envelope, &State) -> Result<(), E>,
+{
+    while !state.finished() {
+        let batch = decide(sim, state)?;
+        if batch.is_empty() {
+            return Err(RunError::Stalled(state.phase));
+        }
+        for p in batch {
+            let env = Envelope {
+                seq: state.next_seq(),
+                sim_time_ns: p.sim_time_ns,
+                event: p.event,
+            };
+            if env.seq >= MAX_EVENTS {
+                return Err(RunError::TooLong(MAX_EVENTS));
+            }
+            reduce(&sim.model, state, &env).map_err(|source| RunError::Reduce {
+                seed: state.seed,
+                source,
+            })?;
+            sink(&env, state).map_err(RunError::Sink)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,315 @@
+//! The robot's sensors during execution: the wrist force/torque sensor (rigid: contact wrench
+//! plus the payload's gravity and inertia, plus clipped Gaussian noise), the joint encoders
+//! (14-bit quantisation of the true q), and the robot's camera at 30 Hz (object centroids with
+//! noise, state labels, the visible peeled fraction). It owns the sensor models and their noise;
+//! it must not change the world (it reads the post-step kinematics and the skin) and draws only
+//! from the Sensor stream.
+//!
+//! **F/T.** The sensor sits at the hand frame (`right_hand`, the wrist flange) and reports, in
+//! that frame, the wrench the payload (hand + held object, mass m, centre c) exerts on it:
+//! `F = F_c + m·(g − a_c)` and `τ = (p_tip − o)×F_c + (c − o)×m·(g − a_c) − (I·α + ω×I·ω)`, with
+//! F_c the contact force at the tool point, and a_c, α the payload's accelerations over the step:
+//! the hand frame's twist after the step minus the one before it (kept in State) over dt, carried
+//! to the payload's centre as a rigid body. Noise: each force component
+//! N(0, σ = [`FT_FORCE_SIGMA_N`]) clipped at ±[`FT_CLIP_SIGMAS`]σ = ±0.175 N, so every reading
+//! stays within ±0.2 N of the truth (paper §IV-D); torques σ = [`FT_TORQUE_SIGMA_NM`], same clip.
+//!
+//! **Camera.** Frame k at ⌊k·10⁹/30⌋ ns of execution time (the robot's ticks). Per present
+//! object: centroid + N(0, σ) per axis (σ = the scenario's `object_noise_m`), the state label, and
+//! for produce the visible peeled fraction — visible cells are those whose outward normal faces
+//! the camera (`n·(camera − p) > 0`). The label is `damaged` (if the class has that state) when a
+//! visible cell is gouged, else `peeled` when at least 10% of the visible cells are peeled
+//! (paper §IV-B), else the class's initial state.
+
+use lfd_core::event::{ObjectChange, ObjectChanged, ObjectSeen, ScenePerceived};
+use lfd_core::scenario::objects::ObjectKind;
+use lfd_core::state::{CELL_DAMAGED, CELL_INTACT, CELL_PEELED};
+use lfd_core::types::{camera_frame_time_ns, Joints, ObjectId, DOF, TICK_NS};
+use lfd_core::{Model, State};
+use nalgebra::{Isometry3, Vector3};
+
+use super::geometry::Capsule;
+use super::{Payload, WorldModel, DT_S};
+use crate::dynamics::{ArmModel, GRAVITY};
+
+use crate::rng::StreamRng;
+
+/// 1σ of the F/T force noise per axis (N). Chosen so that the ±3.5σ clip is 0.175 N.
+pub const FT_FORCE_SIGMA_N: f64 = 0.05;
+/// 1σ of the F/T torque noise per axis (N·m). Estimate: the force noise at a 0.1 m lever.
+pub const FT_TORQUE_SIGMA_NM: f64 = 0.005;
+/// The F/T noise is clipped at this many σ.
+pub const FT_CLIP_SIGMAS: f64 = 3.5;
+/// Joint encoder resolution: counts per revolution. Estimate: a 14-bit absolute encoder.
+pub const ENCODER_COUNTS_PER_REV: f64 = 16384.0;
+/// The camera reports `peeled` from this visible peeled fraction on (paper §IV-B).
+pub const PEELED_STATE_FRACTION: f64 = 0.10;
+
+/// The joint angles as the encoders read them (quantised true q).
+pub fn joint_encoders(q: &Joints) -> Joints {
+    let res = 2.0 * core::f64::consts::PI / ENCODER_COUNTS_PER_REV;
+    core::array::from_fn(|i| (q[i] / res).round() * res)
+}
+
+/// Two independent standard normals from two uniforms (Box–Muller, both outputs used).
+#[inline]
+pub fn gaussian_pair(rng: &mut StreamRng) -> (f64, f64) {
+    let u1 = 1.0 - rng.uniform();
+    let u2 = rng.uniform();
+    let r = libm::sqrt(-2.0 * libm::log(u1));
+    let (s, c) = libm::sincos(2.0 * core::f64::consts::PI * u2);
+    (r * c, r * s)
+}
+
+/// Linear velocity of world point `p` on the tip body and the body's angular velocity.
+#[inline]
+pub fn body_velocity(
+    arm: &ArmModel,
+    poses: &[Isometry3<f64>; DOF],
+    qd: &[f64; DOF],
+    p: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let mut v = Vector3::zeros();
+    let mut w = Vector3::zeros();
+    for i in 0..DOF {
+        let z = poses[i].rotation * arm.joint_axis(i);
+        v += z.cross(&(p - poses[i].translation.vector)) * qd[i];
+        w += z * qd[i];
+    }
+    (v, w)
+}
+
+/// The noiseless F/T reading (sensor frame): force and torque. `v0, w0` is the hand frame's twist
+/// before the step, `v1, w1` after it, `hand1` its pose after it; the payload's centre
+/// acceleration is the rigid-body `a_o + α×r + ω×(ω×r)` with `a_o`, α the finite differences of
+/// the hand frame's twist over the step.
+#[allow(clippy::too_many_arguments)]
+pub fn ft_truth(
+    payload: &Payload,
+    v0: &Vector3<f64>,
+    w0: &Vector3<f64>,
+    hand1: &Isometry3<f64>,
+    v1: &Vector3<f64>,
+    w1: &Vector3<f64>,
+    contact_force: &Vector3<f64>,
+    tip1: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let rot = hand1.rotation.to_rotation_matrix().into_inner();
+    let o = hand1.translation.vector;
+    let r = rot * payload.com_in_hand_m;
+    let a_o = (v1 - v0) / DT_S;
+    let alpha = (w1 - w0) / DT_S;
+    let a = a_o + alpha.cross(&r) + w1.cross(&w1.cross(&r));
+    let i_w = rot * payload.inertia_kg_m2 * rot.transpose();
+    let inertial = (GRAVITY - a) * payload.mass_kg;
+    let f = contact_force + inertial;
+    let tau = (tip1 - o).cross(contact_force) + r.cross(&inertial)
+        - (i_w * alpha + w1.cross(&(i_w * w1)));
+    (rot.transpose() * f, rot.transpose() * tau)
+}
+
+/// The F/T reading of the payload alone at rest at hand pose `hand` (sensor frame): what a
+/// controller subtracts to get the contact force ("tare").
+pub fn payload_wrench_at_rest(
+    payload: &Payload,
+    hand: &Isometry3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let r = hand.rotation.to_rotation_matrix().into_inner();
+    let g = GRAVITY * payload.mass_kg;
+    let lever = r * payload.com_in_hand_m;
+    (r.transpose() * g, r.transpose() * lever.cross(&g))
+}
+
+/// Adds the clipped noise to a true reading; returns the reading.
+pub fn ft_noise(
+    force: &Vector3<f64>,
+    torque: &Vector3<f64>,
+    rng: &mut StreamRng,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let clip = FT_CLIP_SIGMAS;
+    let (a, b) = gaussian_pair(rng);
+    let (c, d) = gaussian_pair(rng);
+    let (e, f) = gaussian_pair(rng);
+    let n = |z: f64, s: f64| z.clamp(-clip, clip) * s;
+    (
+        force
+            + Vector3::new(
+                n(a, FT_FORCE_SIGMA_N),
+                n(b, FT_FORCE_SIGMA_N),
+                n(c, FT_FORCE_SIGMA_N),
+            ),
+        torque
+            + Vector3::new(
+                n(d, FT_TORQUE_SIGMA_NM),
+                n(e, FT_TORQUE_SIGMA_NM),
+                n(f, FT_TORQUE_SIGMA_NM),
+            ),
+    )
+}
+
+/// Whether the tick after `state` is due a camera frame: the execution time after it reaches
+/// frame `state.exec.camera_frames`'s time.
+pub fn camera_due(state: &State) -> bool {
+    let t_after = (state.robot.ticks + 1) * TICK_NS;
+    t_after >= camera_frame_time_ns(state.exec.camera_frames as u64)
+}
+
+/// Visible cells of a produce and how many of them are peeled or damaged.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct VisibleFractions {
+    pub visible: u32,
+    pub peeled: u32,
+    pub damaged: u32,
+}
+
+impl VisibleFractions {
+    /// Peeled fraction of the visible surface.
+    pub fn peeled_fraction(&self) -> f64 {
+        if self.visible == 0 {
+            0.0
+        } else {
+            self.peeled as f64 / self.visible as f64
+        }
+    }
+}
+
+/// The visible cells of produce `object` from the camera, counting the skin of `state` with the
+/// cell changes in `fresh` (this tick's, not yet folded) applied. None for non-produce or before
+/// the individual is spawned.
+pub fn visible_fractions(
+    wm: &WorldModel,
+    state: &State,
+    object: ObjectId,
+    fresh: &[ObjectChanged],
+) -> Option<VisibleFractions> {
+    let pm = wm.produce(object)?;
+    let os = state.objects.get(object as usize)?;
+    let ind = os.individual.as_ref()?;
+    let cap = Capsule::new(pm, os.position_m, os.yaw_rad);
+    let n_ang = pm.angular_cells as usize;
+    // A cell at (s_i, θ_j) has centre p = c + s_i·axis + R·n_j and outward normal n_j ⊥ axis, so
+    // n_j·(camera − p) = n_j·(camera − c) − R: visibility depends on the column j only.
+    let to_cam = wm.camera_m - cap.center;
+    let visible_col = |j: usize| -> bool {
+        let [c, s] = pm.cell_dirs[j];
+        cap.radial(c, s).dot(&to_cam) > pm.radius_m
+    };
+    let visible_cell = |idx: usize| visible_col(idx % n_ang);
+    let mut out = VisibleFractions::default();
+    for j in (0..n_ang).filter(|&j| visible_col(j)) {
+        for &v in ind.skin.iter().skip(j).step_by(n_ang) {
+            out.visible += 1;
+            match v {
+                CELL_PEELED => out.peeled += 1,
+                CELL_DAMAGED => out.damaged += 1,
+                _ => {}
+            }
+        }
+    }
+    for ch in fresh.iter().filter(|c| c.object == object) {
+        match &ch.change {
+            ObjectChange::CellsPeeled { cells } => {
+                out.peeled += cells.iter().filter(|&&i| visible_cell(i as usize)).count() as u32;
+            }
+            ObjectChange::CellsDamaged { cells } => {
+                for &i in cells {
+                    if visible_cell(i as usize) {
+                        out.damaged += 1;
+                        if ind.skin.get(i as usize) == Some(&CELL_PEELED) {
+                            out.peeled -= 1;
+                        }
+                        debug_assert!(ind
+                            .skin
+                            .get(i as usize)
+                            .is_some_and(|&v| v == CELL_INTACT || v == CELL_PEELED));
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    Some(out)
+}
+
+/// The camera frame `state.exec.camera_frames`, seen after this tick's changes `fresh`.
+/// `positions` gives every object's centroid after the tick (held objects move with the hand).
+pub fn camera_frame(
+    wm: &WorldModel,
+    model: &Model,
+    state: &State,
+    fresh: &[ObjectChanged],
+    positions: &dyn Fn(ObjectId) -> [f64; 3],
+    rng: &mut StreamRng,
+) -> ScenePerceived {
+    let mut objects = Vec::new();
+    for (id, os) in state.objects.iter().enumerate() {
+        let id = id as ObjectId;
+        // Produce not yet spawned, or removed, is not in the scene.
+        if !os.present {
+            continue;
+        }
+        let class = &model.object(id).class;
+        let p = positions(id);
+        let (a, b) = gaussian_pair(rng);
+        let (c, _) = gaussian_pair(rng);
+        let s = wm.object_noise_m;
+        let centroid_m = [p[0] + a * s, p[1] + b * s, p[2] + c * s];
+        let (state_label, fraction) = match (class.kind, visible_fractions(wm, state, id, fresh)) {
+            (ObjectKind::Produce, Some(v)) => {
+                let f = v.peeled_fraction();
+                let label = if v.damaged > 0 && class.has_state("damaged") {
+                    "damaged"
+                } else if f >= PEELED_STATE_FRACTION && class.has_state("peeled") {
+                    "peeled"
+                } else {
+                    class.initial_state()
+                };
+                (label.to_string(), f)
+            }
+            _ => (class.initial_state().to_string(), 0.0),
+        };
+        objects.push(ObjectSeen {
+            object: id,
+            centroid_m,
+            state: state_label,
+            visible_peeled_fraction: fraction,
+        });
+    }
+    ScenePerceived {
+        frame: state.exec.camera_frames,
+        objects,
+        rng_sensor_word_pos: rng.word_pos(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Stream;
+
+    #[test]
+    fn encoders_quantise_to_14_bits() {
+        let q = [0.1, -0.2, 0.3, 1.0, -1.5, 2.0, 3.0];
+        let e = joint_encoders(&q);
+        let res = 2.0 * core::f64::consts::PI / ENCODER_COUNTS_PER_REV;
+        for i in 0..7 {
+            assert!((e[i] - q[i]).abs() <= 0.5 * res + 1e-15);
+        }
+    }
+
+    #[test]
+    fn noise_pair_is_standard_normal() {
+        let mut r = StreamRng::at(3, Stream::Sensor, 0);
+        let n = 20_000;
+        let (mut s1, mut s2, mut s12) = (0.0, 0.0, 0.0);
+        for _ in 0..n {
+            let (a, b) = gaussian_pair(&mut r);
+            s1 += a * a;
+            s2 += b * b;
+            s12 += a * b;
+        }
+        assert!((s1 / n as f64 - 1.0).abs() < 0.05);
+        assert!((s2 / n as f64 - 1.0).abs() < 0.05);
+        assert!((s12 / n as f64).abs() < 0.03);
+    }
+}

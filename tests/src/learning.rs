@@ -1,0 +1,283 @@
+//! Self-evaluation and learning (issue 5): the Q-learning arithmetic, the growing action set,
+//! the ε split, the stiffness clusters, the default scenario learning to peel the cucumber, and
+//! that replaying the log's events reproduces the live state bit for bit at every evaluation.
+
+use lfd_core::event::{ActionAdded, ActionChoice, AttemptEvaluated, Event};
+use lfd_core::scenario::{LearningSpec, Method};
+use lfd_core::state::QTable;
+use lfd_core::types::{FailureReason, Skill};
+use lfd_core::{reduce, State};
+use lfd_sim::learn::{self, ChoiceInput};
+use lfd_tests::{run_events, sim};
+
+fn table(forces: &[f64], q: &[f64]) -> QTable {
+    QTable {
+        actions: forces
+            .iter()
+            .enumerate()
+            .map(|(i, f)| ActionAdded {
+                cluster: 0,
+                skill: Skill::MoveWithContact,
+                action: i as u32,
+                target_force_n: *f,
+            })
+            .collect(),
+        q: vec![q.to_vec(), vec![0.0; q.len()]],
+    }
+}
+
+fn failure(target: f64) -> AttemptEvaluated {
+    AttemptEvaluated {
+        attempt: 1,
+        vegetable: 0,
+        vegetable_index: 0,
+        cluster: 0,
+        action: 0,
+        target_force_n: target,
+        goal_reached: false,
+        goal_reached_true: false,
+        reward: -5.0,
+        reason: Some(FailureReason::TooLittleForce),
+        peeled_fraction_gained: 0.0,
+        mean_normal_force_n: target,
+        min_normal_force_n: target - 0.2,
+        max_normal_force_n: target + 0.2,
+        std_normal_force_n: 0.1,
+        contact_fraction: 1.0,
+        engaged_fraction: 0.0,
+        contact_losses: 0,
+        stroke_ticks: 1000,
+        damage_seen: false,
+        damaged_true: false,
+        s_next: 0,
+        vegetable_done: false,
+    }
+}
+
+#[test]
+fn q_update_uses_the_papers_rewards_and_discount() {
+    let model = sim("cucumber.toml", 1).model;
+    let l = &model.spec.learning;
+    assert_eq!(
+        (l.reward_success, l.reward_failure, l.gamma),
+        (2.0, -5.0, 0.3)
+    );
+    let alpha = l.alpha;
+    // Failure from 0 with an all-zero next row: α·(−5).
+    let t = table(&[0.5], &[0.0]);
+    let u = learn::q_update(&t, 0, 0, 0, learn::reward(l, false), 0, alpha, l.gamma).unwrap();
+    assert_eq!(u.q_new, alpha * -5.0);
+    // Success into the goal state (row 1, all zero): α·2.
+    let u = learn::q_update(&t, 0, 0, 0, learn::reward(l, true), 1, alpha, l.gamma).unwrap();
+    assert_eq!(u.q_new, alpha * 2.0);
+    // Bootstrapping on the next row's maximum: q + α(r + γ·max − q).
+    let t = table(&[0.5, 0.8], &[-2.0, 1.0]);
+    let u = learn::q_update(&t, 0, 0, 0, -5.0, 0, alpha, 0.3).unwrap();
+    assert_eq!(u.q_old, -2.0);
+    assert!((u.q_new - (-2.0 + alpha * (-5.0 + 0.3 * 1.0 + 2.0))).abs() < 1e-15);
+}
+
+#[test]
+fn the_action_set_grows_by_0_3_n_from_0_5_n() {
+    let spec = LearningSpec {
+        epsilon: 0.0,
+        ..LearningSpec::default()
+    };
+    let init = learn::initial_actions(&spec, Skill::MoveWithContact, 2);
+    assert_eq!(init.len(), 2);
+    assert!(init
+        .iter()
+        .all(|a| a.target_force_n == 0.5 && a.action == 0));
+    let mut t = table(&[0.5], &[0.0]);
+    let mut history = vec![failure(0.5)];
+    let mut forces = vec![0.5];
+    for _ in 0..4 {
+        let input = ChoiceInput {
+            spec: &spec,
+            skill: Skill::MoveWithContact,
+            cluster: 0,
+            table: &t,
+            s: 0,
+            history: &history,
+            cluster_history: &history,
+            seed: 7,
+            rng_explore_word_pos: 0,
+        };
+        let c = learn::choose(&input).unwrap();
+        assert_eq!(c.choice, ActionChoice::ExploreNew);
+        let added = c.added.clone().expect("a new action");
+        assert_eq!(added.action as usize, t.actions.len());
+        forces.push(added.target_force_n);
+        t.actions.push(added);
+        for row in &mut t.q {
+            row.push(0.0);
+        }
+        history.push(failure(c.target_force_n));
+    }
+    for w in forces.windows(2) {
+        assert!((w[1] - w[0] - 0.3).abs() < 1e-12, "{forces:?}");
+    }
+    // The first attempt on a vegetable exploits the best action (ties: the newest).
+    let t = table(&[0.5, 0.8, 1.1], &[-2.5, 1.0, 1.0]);
+    let input = ChoiceInput {
+        spec: &spec,
+        skill: Skill::MoveWithContact,
+        cluster: 0,
+        table: &t,
+        s: 0,
+        history: &[],
+        cluster_history: &[],
+        seed: 7,
+        rng_explore_word_pos: 0,
+    };
+    let c = learn::choose(&input).unwrap();
+    assert_eq!(
+        (c.action, c.choice, c.added),
+        (2, ActionChoice::Exploit, None)
+    );
+}
+
+#[test]
+fn exploration_splits_by_epsilon_and_is_seeded() {
+    let spec = LearningSpec {
+        epsilon: 0.2,
+        ..LearningSpec::default()
+    };
+    let t = table(&[0.5, 0.8, 1.1], &[-2.5, -2.5, -2.5]);
+    let history = [failure(1.1)];
+    let mut random = 0;
+    let mut pos = 0u128;
+    let n = 5000;
+    for _ in 0..n {
+        let input = ChoiceInput {
+            spec: &spec,
+            skill: Skill::MoveWithContact,
+            cluster: 0,
+            table: &t,
+            s: 0,
+            history: &history,
+            cluster_history: &history,
+            seed: 11,
+            rng_explore_word_pos: pos,
+        };
+        let c = learn::choose(&input).unwrap();
+        let again = learn::choose(&input).unwrap();
+        assert_eq!(c, again, "the same stream position gives the same choice");
+        assert!(
+            c.rng_explore_word_pos > pos,
+            "the choice draws from the exploration stream"
+        );
+        match c.choice {
+            ActionChoice::ExploreRandom => {
+                random += 1;
+                assert!(c.action < 3 && c.added.is_none());
+            }
+            ActionChoice::ExploreNew => assert!((c.target_force_n - 1.4).abs() < 1e-12),
+            other => panic!("unexpected {other:?}"),
+        }
+        pos = c.rng_explore_word_pos;
+    }
+    let share = random as f64 / n as f64;
+    // Binomial(5000, 0.2): σ ≈ 0.0057; 4σ.
+    assert!((share - 0.2).abs() < 0.023, "random retries {share}");
+}
+
+#[test]
+fn kmeans_separates_soft_from_hard_produce() {
+    let model = sim("cucumber.toml", 1).model;
+    let labels = model.object(model.task_object).class.states.clone();
+    let c = learn::assign_clusters(&model.database, labels).expect("the database has produce");
+    assert_eq!(c.centroids_log10_pa.len(), 2);
+    assert!(c.centroids_log10_pa[0] < c.centroids_log10_pa[1]);
+    let of =
+        |name: &str| learn::cluster_of(&c, name).unwrap_or_else(|| panic!("{name} not clustered"));
+    assert_eq!(of("tomato"), 0, "tomato is soft");
+    assert_eq!(of("carrot"), 1, "carrot is hard");
+    assert_eq!(of("potato"), 1, "potato is hard");
+    assert_ne!(of("tomato"), of("potato"));
+    assert_eq!(
+        c.state_labels,
+        vec!["unpeeled".to_string(), "peeled".to_string()]
+    );
+}
+
+#[test]
+fn the_default_scenario_learns_to_peel_the_cucumber() {
+    let s = sim("cucumber.toml", 1);
+    assert_eq!(s.model.spec.learning.method, Method::Paper);
+    let (events, state) = run_events(&s);
+    let evals: Vec<&AttemptEvaluated> = events
+        .iter()
+        .filter_map(|e| match &e.event {
+            Event::AttemptEvaluated(a) => Some(a),
+            _ => None,
+        })
+        .collect();
+    assert!(!evals.is_empty());
+    for a in &evals {
+        assert!(
+            a.target_force_n > 0.0,
+            "attempt {} has its force",
+            a.attempt
+        );
+        assert_eq!(
+            a.reason.is_none(),
+            a.goal_reached,
+            "attempt {}: a failure has its reason",
+            a.attempt
+        );
+        assert!(a.stroke_ticks > 0 || a.reason == Some(FailureReason::TrajectoryFailed));
+    }
+    let last = evals.last().unwrap();
+    assert!(
+        last.goal_reached && last.goal_reached_true,
+        "the last attempt peels: {last:?}"
+    );
+    assert!(last.peeled_fraction_gained >= 0.10);
+    // Self-evaluation: every failed attempt before it was followed by a Q update and a new choice.
+    let updates = events
+        .iter()
+        .filter(|e| matches!(e.event, Event::QUpdated(_)))
+        .count();
+    assert_eq!(updates, evals.len());
+    let finished = state.finished.as_ref().expect("the run finished");
+    assert!(finished.success, "{}", finished.summary);
+    let cucumber = s.model.object_by_name("cucumber").unwrap().id;
+    assert!(state.objects[cucumber as usize].seen_peeled_fraction >= 0.10);
+    assert_eq!(state.objects[cucumber as usize].seen_state, "peeled");
+}
+
+#[test]
+fn replaying_the_events_equals_the_live_state_at_every_evaluation() {
+    let s = sim("cucumber.toml", 3);
+    let mut live: Vec<(u64, Vec<u8>)> = Vec::new();
+    let mut events = Vec::new();
+    let mut state = State::initial(&s.model);
+    lfd_sim::run::<std::convert::Infallible, _>(&s, &mut state, |env, st| {
+        events.push(env.clone());
+        if matches!(env.event, Event::AttemptEvaluated(_)) {
+            live.push((env.seq, st.to_bytes()));
+        }
+        Ok(())
+    })
+    .unwrap();
+    assert!(!live.is_empty());
+    let mut replay = State::initial(&s.model);
+    let mut checked = 0;
+    for env in &events {
+        reduce(&s.model, &mut replay, env).unwrap();
+        if let Some((_, bytes)) = live.iter().find(|(seq, _)| *seq == env.seq) {
+            assert_eq!(
+                &replay.to_bytes(),
+                bytes,
+                "state after seq {} differs",
+                env.seq
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, live.len());
+    // A second live run of the same seed gives the same bytes (determinism of the learning run).
+    let (again, _) = run_events(&sim("cucumber.toml", 3));
+    assert_eq!(again, events);
+}

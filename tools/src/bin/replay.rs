@@ -1,0 +1,188 @@
+//! `replay LOG [--until MARKER] [--json] [--events] [--verify]`: reconstructs the State at a
+//! point of a run by folding the log (from the nearest snapshot) through the same reducer as
+//! the live run, and shows it. Exit 0 ok, 1 the marker is not in the log, 2 error.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{bail, Context as _};
+use clap::Parser;
+use lfd_core::{Envelope, Event, Marker, Model};
+use lfd_log::{LogReader, Replayed};
+use lfd_tools::{run, summary};
+
+/// Reconstruct and show the state of a run at a marker.
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// The log.
+    log: PathBuf,
+    /// Where to stop: `PIK 3`, `segment 2`, `skill 1`, `attempt 4`, `t 12.5`, `seq 10000`, `end`.
+    #[arg(long, num_args = 1..=2, value_names = ["KIND", "N"], allow_hyphen_values = true)]
+    until: Vec<String>,
+    /// Print JSON (the marker's event and the whole State) instead of the human summary.
+    #[arg(long)]
+    json: bool,
+    /// Print every event up to the marker, one per line.
+    #[arg(long)]
+    events: bool,
+    /// Check every snapshot against the folded state and re-simulate from the log's own
+    /// sources and seed: the result must equal the log byte for byte.
+    #[arg(long)]
+    verify: bool,
+}
+
+fn main() -> ExitCode {
+    lfd_tools::report("replay", run_cli(Args::parse()))
+}
+
+fn run_cli(args: Args) -> anyhow::Result<ExitCode> {
+    let marker = Marker::parse(&args.until).map_err(|e| anyhow::anyhow!("--until: {e}"))?;
+    let reader = LogReader::open(&args.log)?;
+    if let Some(t) = reader.truncated() {
+        eprintln!("replay: {}: {}", args.log.display(), t.message);
+    }
+    let model =
+        Model::compile(&reader.sources(), Some(reader.run_meta().seed)).with_context(|| {
+            format!(
+                "{}: compiling the model from the log's attachments",
+                args.log.display()
+            )
+        })?;
+    if args.verify {
+        verify(&args, &reader, &model)?;
+        if args.until.is_empty() && !args.events && !args.json {
+            return Ok(ExitCode::SUCCESS);
+        }
+    }
+    let replayed = lfd_log::replay_until(&reader, &model, marker)?;
+    if args.events {
+        print_events(&reader, &model, &replayed)?;
+    }
+    if args.json {
+        let doc = serde_json::json!({
+            "log": args.log.display().to_string(),
+            "marker": marker.to_string(),
+            "seq": replayed.last.as_ref().map(|e| e.seq),
+            "sim_time_ns": replayed.state.sim_time_ns,
+            "folded_from_seq": replayed.folded_from_seq,
+            "events_folded": replayed.events_folded,
+            "event": replayed.hit.as_ref().or(replayed.last.as_ref()),
+            "state": &replayed.state,
+        });
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+    } else if !args.events {
+        print_human(&model, marker, &replayed);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_human(model: &Model, marker: Marker, r: &Replayed) {
+    println!(
+        "{marker}: seq {}, t {:.3} s (folded {} events from seq {})",
+        r.last.as_ref().map_or(0, |e| e.seq),
+        summary::secs(r.state.sim_time_ns),
+        r.events_folded,
+        r.folded_from_seq
+    );
+    if let Some(hit) = &r.hit {
+        match &hit.event {
+            Event::PikDetected(p) => println!("{}", summary::pik_detail(model, p)),
+            Event::SegmentClassified(s) => println!("{}", summary::segment_line(model, s)),
+            Event::SkillStarted(s) => println!(
+                "skill {}: {} (attempt {}, policy step {}), target force {:.2} N",
+                s.skill_index,
+                s.skill,
+                s.attempt,
+                s.policy_step + 1,
+                s.target_force_n
+            ),
+            Event::AttemptEvaluated(a) => println!(
+                "attempt {}: {} — reason {}, reward {:+}, peeled gain {:.1}%, normal force mean {:.2} N (min {:.2}, max {:.2}), engaged {:.0}%",
+                a.attempt,
+                if a.goal_reached { "goal reached" } else { "goal not reached" },
+                a.reason.map_or("-", |r| r.name()),
+                a.reward,
+                100.0 * a.peeled_fraction_gained,
+                a.mean_normal_force_n,
+                a.min_normal_force_n,
+                a.max_normal_force_n,
+                100.0 * a.engaged_fraction
+            ),
+            _ => {}
+        }
+    }
+    println!();
+    print!("{}", summary::full(model, &r.state));
+}
+
+fn print_events(reader: &LogReader, model: &Model, r: &Replayed) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    let end = r.last.as_ref().map_or(0, |e| e.seq);
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    for env in reader.events_from(0)? {
+        let env: Envelope = env?;
+        if env.seq > end {
+            break;
+        }
+        let line = event_line(model, &env);
+        if writeln!(out, "{line}").is_err() {
+            break; // a closed pipe (`| head`) is not an error
+        }
+    }
+    Ok(())
+}
+
+fn event_line(model: &Model, env: &Envelope) -> String {
+    let body = match &env.event {
+        Event::PikDetected(p) => summary::pik_line(model, p),
+        Event::SegmentClassified(s) => summary::segment_line(model, s),
+        Event::PolicyInferred(p) => summary::policy_line(model, p),
+        other => {
+            let mut s = format!("{other:?}");
+            if s.len() > 240 {
+                s.truncate(240);
+                s.push('…');
+            }
+            s
+        }
+    };
+    format!(
+        "{:>9} {:>12.6} {:<20} {}",
+        env.seq,
+        summary::secs(env.sim_time_ns),
+        env.event.name(),
+        body
+    )
+}
+
+fn verify(args: &Args, reader: &LogReader, model: &Model) -> anyhow::Result<()> {
+    let snapshots = lfd_log::verify_snapshots(reader, model)?;
+    println!("verify: {snapshots} snapshots equal the state folded from seq 0");
+    if reader.truncated().is_some() {
+        bail!(
+            "{}: the log is truncated: re-simulation can only be compared with a complete log",
+            args.log.display()
+        );
+    }
+    let sim = run::compile(&reader.sources(), Some(reader.run_meta().seed))?;
+    let (bytes, _) = run::simulate_to_bytes(&sim, &args.log.display().to_string())?;
+    let file =
+        std::fs::read(&args.log).with_context(|| format!("{}: reading", args.log.display()))?;
+    if bytes != file {
+        let at = bytes
+            .iter()
+            .zip(&file)
+            .position(|(a, b)| a != b)
+            .unwrap_or(bytes.len().min(file.len()));
+        let fresh = LogReader::from_bytes(bytes)?;
+        let first = run::first_divergence(reader, &fresh)?;
+        bail!(
+            "{}: re-simulation differs from the log (seed {}): first at byte {at}; {first}",
+            args.log.display(),
+            reader.run_meta().seed
+        );
+    }
+    println!("verify: re-simulation from the log's sources (seed {}) equals the log byte for byte ({} bytes)", reader.run_meta().seed, file.len());
+    Ok(())
+}

@@ -1,0 +1,333 @@
+//! `seeds SCENARIO --seeds N [--methods paper,epsilon_greedy,fixed,signature] [--threads T]`:
+//! runs the whole pipeline (demonstration, inference, execution, learning) in memory for N seeds
+//! per learning method and prints, per method, the mean and the 95% confidence interval of the
+//! learning outcomes. Parallel across runs only (std threads); every run is deterministic and
+//! independent of the thread count, and the results are reported in seed order, so the output
+//! is the same for any `--threads`. No log is written: the method override (`--methods`) changes
+//! the compiled model in memory, not the scenario file.
+//!
+//! Metrics per run, all from the world's truth (`goal_reached_true`, `damaged_true`), so that
+//! `fixed` (which has no self-evaluation) and the learners are measured alike:
+//! - attempts to first success: mean over the run's vegetables that were peeled of the attempt
+//!   number of their first success;
+//! - failed attempts: attempts whose own visible peeled gain did not reach 10% (or that gouged);
+//! - damaged vegetables: vegetables with gouged flesh;
+//! - first-try success on later vegetables of a cluster: the fraction of the vegetables that are
+//!   not the first of their stiffness cluster whose first attempt succeeded;
+//! - peeled vegetables and the robot's own success rate (its self-evaluation) for reference.
+//!
+//! The confidence interval is Student's t: mean ± t₀.₉₇₅,ₙ₋₁·s/√n over the runs' values (runs
+//! are independent seeds), with t from the Cornish–Fisher expansion of the normal quantile
+//! (error < 10⁻³ for n ≥ 5). A run that yields no value for a metric (e.g. no vegetable peeled)
+//! is left out of that metric, and the table says how many runs it averages.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::{bail, Context as _};
+use clap::Parser;
+use lfd_core::event::Event;
+use lfd_core::scenario::Method;
+use lfd_core::{Model, Sources, State};
+use lfd_sim::Sim;
+
+/// Runs a scenario over many seeds per learning method.
+#[derive(Debug, Parser)]
+#[command(name = "seeds", version)]
+struct Args {
+    /// The scenario file.
+    scenario: PathBuf,
+    /// Seeds per method.
+    #[arg(long, default_value_t = 10)]
+    seeds: u32,
+    /// The first seed (runs use first-seed, first-seed + 1, …).
+    #[arg(long, default_value_t = 1)]
+    first_seed: u64,
+    /// Comma-separated methods: paper, epsilon_greedy, fixed, signature.
+    #[arg(long, default_value = "paper,epsilon_greedy,fixed,signature")]
+    methods: String,
+    /// Worker threads (default: the machine's parallelism).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Print the per-run values as JSON lines as well.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_method(s: &str) -> anyhow::Result<Method> {
+    Ok(match s.trim() {
+        "paper" => Method::Paper,
+        "epsilon_greedy" => Method::EpsilonGreedy,
+        "fixed" => Method::Fixed,
+        "signature" => Method::Signature,
+        other => {
+            bail!("unknown method `{other}` (expected paper, epsilon_greedy, fixed or signature)")
+        }
+    })
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Paper => "paper",
+        Method::EpsilonGreedy => "epsilon_greedy",
+        Method::Fixed => "fixed",
+        Method::Signature => "signature",
+    }
+}
+
+/// What one run yields.
+#[derive(Debug, Clone, Default, PartialEq)]
+struct RunOutcome {
+    seed: u64,
+    attempts: u32,
+    failed_attempts: u32,
+    vegetables: u32,
+    peeled: u32,
+    damaged: u32,
+    /// Mean attempt number of the first success over the peeled vegetables.
+    attempts_to_first_success: Option<f64>,
+    /// First-try success fraction over the later vegetables of a cluster.
+    first_try_later: Option<f64>,
+    /// The robot's own verdicts that agree with the world's truth.
+    self_eval_agreement: Option<f64>,
+    sim_time_s: f64,
+}
+
+/// One vegetable slot as the run saw it.
+#[derive(Debug, Clone, Default)]
+struct Slot {
+    cluster: u8,
+    attempts: u32,
+    first_success: Option<u32>,
+    first_try: Option<bool>,
+    damaged: bool,
+}
+
+fn run_one(sources: &Sources, method: Method, seed: u64) -> anyhow::Result<RunOutcome> {
+    let mut model = Model::compile(sources, Some(seed))?;
+    model.spec.learning.method = method;
+    let sim = Sim::compile(model)?;
+    let mut state = State::initial(&sim.model);
+    let mut slots: BTreeMap<u32, Slot> = BTreeMap::new();
+    let (mut attempts, mut failed, mut agree) = (0u32, 0u32, 0u32);
+    lfd_sim::run::<std::convert::Infallible, _>(&sim, &mut state, |env, _| {
+        match &env.event {
+            Event::AttemptStarted(a) => {
+                slots.entry(a.vegetable_index).or_default().cluster = a.cluster;
+            }
+            Event::AttemptEvaluated(a) => {
+                attempts += 1;
+                let slot = slots.entry(a.vegetable_index).or_default();
+                slot.attempts += 1;
+                let ok = a.goal_reached_true;
+                if slot.first_try.is_none() {
+                    slot.first_try = Some(ok);
+                }
+                if ok && slot.first_success.is_none() {
+                    slot.first_success = Some(slot.attempts);
+                }
+                if !ok {
+                    failed += 1;
+                }
+                slot.damaged |= a.damaged_true;
+                agree += u32::from(a.goal_reached == ok);
+            }
+            _ => {}
+        }
+        Ok(())
+    })
+    .map_err(|e| anyhow::anyhow!("seed {seed}: {e}"))?;
+    let peeled: Vec<f64> = slots
+        .values()
+        .filter_map(|s| s.first_success.map(f64::from))
+        .collect();
+    let mut seen_cluster: Vec<u8> = Vec::new();
+    let mut later: Vec<f64> = Vec::new();
+    for s in slots.values() {
+        if seen_cluster.contains(&s.cluster) {
+            if let Some(f) = s.first_try {
+                later.push(if f { 1.0 } else { 0.0 });
+            }
+        } else {
+            seen_cluster.push(s.cluster);
+        }
+    }
+    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    Ok(RunOutcome {
+        seed,
+        attempts,
+        failed_attempts: failed,
+        vegetables: slots.len() as u32,
+        peeled: peeled.len() as u32,
+        damaged: slots.values().filter(|s| s.damaged).count() as u32,
+        attempts_to_first_success: mean(&peeled),
+        first_try_later: mean(&later),
+        self_eval_agreement: (attempts > 0).then(|| f64::from(agree) / f64::from(attempts)),
+        sim_time_s: state.sim_time_ns as f64 * 1e-9,
+    })
+}
+
+/// Φ⁻¹ (Acklam) for the t quantile's expansion.
+fn normal_quantile(p: f64) -> f64 {
+    lfd_sim::learn::signature::inverse_normal_cdf(p)
+}
+
+/// Student's t quantile t_{p,ν} by the Cornish–Fisher expansion around the normal quantile.
+fn t_quantile(p: f64, nu: f64) -> f64 {
+    let z = normal_quantile(p);
+    let z3 = z * z * z;
+    let z5 = z3 * z * z;
+    let z7 = z5 * z * z;
+    z + (z3 + z) / (4.0 * nu)
+        + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * nu * nu)
+        + (3.0 * z7 + 19.0 * z5 + 17.0 * z3 - 15.0 * z) / (384.0 * nu * nu * nu)
+}
+
+/// Mean and the 95% t half-width of `xs` (half-width None below two values).
+fn mean_ci(xs: &[f64]) -> Option<(f64, Option<f64>)> {
+    if xs.is_empty() {
+        return None;
+    }
+    let n = xs.len() as f64;
+    let mean = xs.iter().sum::<f64>() / n;
+    if xs.len() < 2 {
+        return Some((mean, None));
+    }
+    let var = xs.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (n - 1.0);
+    Some((mean, Some(t_quantile(0.975, n - 1.0) * (var / n).sqrt())))
+}
+
+fn cell(xs: &[f64], total: usize) -> String {
+    match mean_ci(xs) {
+        None => "—".into(),
+        Some((m, Some(h))) if xs.len() == total => format!("{m:.2} ± {h:.2}"),
+        Some((m, Some(h))) => format!("{m:.2} ± {h:.2} (n={})", xs.len()),
+        Some((m, None)) => format!("{m:.2} (n={})", xs.len()),
+    }
+}
+
+fn run(args: Args) -> anyhow::Result<ExitCode> {
+    let sources = lfd_log::sources::load_sources(&args.scenario)
+        .with_context(|| format!("reading {}", args.scenario.display()))?;
+    // Compile once up front so a bad scenario fails before any thread starts.
+    Model::compile(&sources, None)?;
+    let methods: Vec<Method> = args
+        .methods
+        .split(',')
+        .map(parse_method)
+        .collect::<anyhow::Result<_>>()?;
+    if args.seeds == 0 {
+        bail!("--seeds must be at least 1");
+    }
+    let jobs: Vec<(Method, u64)> = methods
+        .iter()
+        .flat_map(|m| (0..u64::from(args.seeds)).map(move |i| (*m, args.first_seed + i)))
+        .collect();
+    let threads = args
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+        .clamp(1, jobs.len());
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<anyhow::Result<RunOutcome>>>> =
+        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for _ in 0..threads {
+            scope.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&(method, seed)) = jobs.get(i) else {
+                    break;
+                };
+                let r = run_one(&sources, method, seed);
+                if let Ok(mut guard) = results.lock() {
+                    guard[i] = Some(r);
+                }
+            });
+        }
+    });
+    let results = results
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a worker thread panicked"))?;
+    let mut by_method: Vec<(Method, Vec<RunOutcome>)> =
+        methods.iter().map(|m| (*m, Vec::new())).collect();
+    for ((method, _), r) in jobs.iter().zip(results) {
+        let r =
+            r.ok_or_else(|| anyhow::anyhow!("a run did not report (a worker thread panicked)"))??;
+        if args.json {
+            println!(
+                "{{\"method\":\"{}\",\"seed\":{},\"attempts\":{},\"failed_attempts\":{},\"vegetables\":{},\"peeled\":{},\"damaged\":{},\"attempts_to_first_success\":{},\"first_try_later\":{},\"self_eval_agreement\":{},\"sim_time_s\":{:.3}}}",
+                method_name(*method),
+                r.seed,
+                r.attempts,
+                r.failed_attempts,
+                r.vegetables,
+                r.peeled,
+                r.damaged,
+                r.attempts_to_first_success.map_or("null".into(), |v| format!("{v:.4}")),
+                r.first_try_later.map_or("null".into(), |v| format!("{v:.4}")),
+                r.self_eval_agreement.map_or("null".into(), |v| format!("{v:.4}")),
+                r.sim_time_s
+            );
+        }
+        if let Some(entry) = by_method.iter_mut().find(|(m, _)| m == method) {
+            entry.1.push(r);
+        }
+    }
+    println!(
+        "{} — {} seeds per method (from {}), 95% CI (Student t)",
+        args.scenario.display(),
+        args.seeds,
+        args.first_seed
+    );
+    println!();
+    println!("| method | attempts to first success | failed attempts | damaged vegetables | first-try success, later vegetables of a cluster | peeled vegetables | self-evaluation agrees with truth |");
+    println!("|---|---|---|---|---|---|---|");
+    for (m, runs) in &by_method {
+        let n = runs.len();
+        let col = |f: &dyn Fn(&RunOutcome) -> Option<f64>| -> Vec<f64> {
+            runs.iter().filter_map(f).collect()
+        };
+        println!(
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            method_name(*m),
+            cell(&col(&|r| r.attempts_to_first_success), n),
+            cell(&col(&|r| Some(f64::from(r.failed_attempts))), n),
+            cell(&col(&|r| Some(f64::from(r.damaged))), n),
+            cell(&col(&|r| r.first_try_later), n),
+            cell(&col(&|r| Some(f64::from(r.peeled))), n),
+            cell(&col(&|r| r.self_eval_agreement), n),
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    lfd_tools::report("seeds", run(args))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn t_quantiles_match_tables() {
+        // t_{0.975} for ν = 9, 29, 99 (tables: 2.262, 2.045, 1.984).
+        assert!(
+            (t_quantile(0.975, 9.0) - 2.262).abs() < 2e-3,
+            "{}",
+            t_quantile(0.975, 9.0)
+        );
+        assert!((t_quantile(0.975, 29.0) - 2.045).abs() < 1e-3);
+        assert!((t_quantile(0.975, 99.0) - 1.984).abs() < 1e-3);
+    }
+
+    #[test]
+    fn ci_of_constant_is_zero() {
+        let (m, h) = mean_ci(&[2.0, 2.0, 2.0]).unwrap();
+        assert_eq!(m, 2.0);
+        assert_eq!(h, Some(0.0));
+    }
+}

@@ -1,0 +1,28 @@
+//! lfd-tools: the pieces the thin binaries share — running a scenario into a log, reporting
+//! errors once with the right exit code, and the summaries. The binaries in `src/bin/` only
+//! parse arguments and call these.
+
+pub mod run;
+pub mod summary;
+
+use std::process::ExitCode;
+
+/// The exit code of a failed command (DESIGN §5): 1 when the target is not in the log,
+/// 2 for every other error.
+pub fn exit_code_of(err: &anyhow::Error) -> u8 {
+    match err.downcast_ref::<lfd_log::LogError>() {
+        Some(e) => e.exit_code() as u8,
+        None => 2,
+    }
+}
+
+/// Prints the error once, with its context chain, and returns the exit code.
+pub fn report(tool: &str, result: anyhow::Result<ExitCode>) -> ExitCode {
+    match result {
+        Ok(code) => code,
+        Err(err) => {
+            eprintln!("{tool}: {err:#}");
+            ExitCode::from(exit_code_of(&err))
+        }
+    }
+}

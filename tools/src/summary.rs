@@ -1,0 +1,251 @@
+//! Human-readable and JSON views of a State: what `simulate` prints at the end and what
+//! `replay` prints at a marker. Pure formatting of folded facts; it computes nothing new.
+
+use std::fmt::Write as _;
+
+use lfd_core::event::{PikDetected, PolicyInferred, SegmentClassified};
+use lfd_core::state::Phase;
+use lfd_core::types::NS_PER_S;
+use lfd_core::{Model, State};
+
+/// Seconds of a nanosecond time, for printing.
+pub fn secs(t_ns: u64) -> f64 {
+    t_ns as f64 / NS_PER_S as f64
+}
+
+fn object_name(model: &Model, id: u16) -> &str {
+    model
+        .objects
+        .get(id as usize)
+        .map_or("?", |o| o.name.as_str())
+}
+
+fn fmt_vec(v: &[f64; 3]) -> String {
+    format!("({:+.3}, {:+.3}, {:+.3})", v[0], v[1], v[2])
+}
+
+/// One line for a keypoint.
+pub fn pik_line(model: &Model, p: &PikDetected) -> String {
+    let objs: Vec<&str> = p.objects.iter().map(|o| object_name(model, *o)).collect();
+    format!(
+        "PIK {}  frame {}  t {:.3} s  {} {} → {}",
+        p.index,
+        p.frame,
+        secs(p.frame_time_ns),
+        p.feature,
+        objs.join("–"),
+        u8::from(p.new_value)
+    )
+}
+
+/// The full description of one keypoint: what flipped, where the hand and the objects were.
+pub fn pik_detail(model: &Model, p: &PikDetected) -> String {
+    let mut s = pik_line(model, p);
+    let _ = write!(s, "\n  hand (HandRight) at {} m", fmt_vec(&p.hand_m));
+    for (id, pos) in &p.object_positions_m {
+        let _ = write!(
+            s,
+            "\n  {:<12} at {} m",
+            object_name(model, *id),
+            fmt_vec(pos)
+        );
+    }
+    s
+}
+
+/// One line for a segment.
+pub fn segment_line(model: &Model, s: &SegmentClassified) -> String {
+    let obj = s.object.map_or("-", |o| object_name(model, o));
+    format!(
+        "segment {}  frames {}–{}  {:<18} object {:<10} ψ={} φ={} u(Ẋ)={} u(Ẏ)={}  end state `{}`",
+        s.index,
+        s.frame_start,
+        s.frame_end,
+        s.skill.name(),
+        obj,
+        u8::from(s.psi),
+        u8::from(s.phi),
+        u8::from(s.u_x),
+        u8::from(s.u_y),
+        s.end_state
+    )
+}
+
+/// The policy in one line: `approach(cucumber) → move_to_contact(cucumber)* → …`.
+pub fn policy_line(model: &Model, p: &PolicyInferred) -> String {
+    let steps: Vec<String> = p
+        .steps
+        .iter()
+        .map(|st| {
+            let obj = st.object.map_or("-", |o| object_name(model, o));
+            let mark = if st.transition { "*" } else { "" };
+            let goal = if st.goal_state.is_empty() {
+                String::new()
+            } else {
+                format!(" [{}]", st.goal_state)
+            };
+            format!("{}({obj}){mark}{goal}", st.skill.name())
+        })
+        .collect();
+    steps.join(" → ")
+}
+
+/// The inference so far (keypoints, segments, policy).
+pub fn inference(model: &Model, state: &State, out: &mut String) {
+    let inf = &state.inference;
+    let _ = writeln!(out, "keypoints: {}", inf.piks.len());
+    for p in &inf.piks {
+        let _ = writeln!(out, "  {}", pik_line(model, p));
+    }
+    let _ = writeln!(out, "segments: {}", inf.segments.len());
+    for s in &inf.segments {
+        let _ = writeln!(out, "  {}", segment_line(model, s));
+    }
+    match &inf.policy {
+        Some(p) => {
+            let _ = writeln!(out, "policy: {}", policy_line(model, p));
+            let _ = writeln!(
+                out,
+                "  (* inserted transition; [state] the goal s* after the skill)"
+            );
+        }
+        None => {
+            let _ = writeln!(out, "policy: not inferred yet");
+        }
+    }
+}
+
+/// The attempts so far.
+pub fn attempts(model: &Model, state: &State, out: &mut String) {
+    let l = &state.learner;
+    if let Some(c) = &l.clusters {
+        let list: Vec<String> = c
+            .assignments
+            .iter()
+            .map(|(n, k)| format!("{n}:{k}"))
+            .collect();
+        let _ = writeln!(
+            out,
+            "stiffness clusters (log10 E/Pa centroids {:?}): {}",
+            c.centroids_log10_pa,
+            list.join(" ")
+        );
+    }
+    if l.attempts.is_empty() {
+        return;
+    }
+    let _ = writeln!(out, "attempts: {}", l.attempts.len());
+    let _ = writeln!(
+        out,
+        "  {:>3}  {:<10} {:>6} {:>8}  {:<7} {:<17} {:>7} {:>8} {:>8}",
+        "#", "vegetable", "action", "target", "outcome", "reason", "peeled", "F mean", "reward"
+    );
+    for a in &l.attempts {
+        let target = state
+            .exec
+            .attempt
+            .as_ref()
+            .filter(|s| s.attempt == a.attempt)
+            .map(|s| s.target_force_n);
+        let target = target.or_else(|| action_force(state, a.action, a.vegetable));
+        let _ = writeln!(
+            out,
+            "  {:>3}  {:<10} {:>6} {:>6.2} N  {:<7} {:<17} {:>6.1}% {:>6.2} N {:>+8.1}",
+            a.attempt,
+            object_name(model, a.vegetable),
+            a.action,
+            target.unwrap_or(f64::NAN),
+            if a.goal_reached { "success" } else { "failed" },
+            a.reason.map_or("-", |r| r.name()),
+            100.0 * a.peeled_fraction_gained,
+            a.mean_normal_force_n,
+            a.reward
+        );
+    }
+}
+
+fn action_force(state: &State, action: u32, vegetable: u16) -> Option<f64> {
+    let class = &state.objects.get(vegetable as usize)?.class;
+    let clusters = state.learner.clusters.as_ref()?;
+    let k = clusters.assignments.iter().find(|(n, _)| n == class)?.1;
+    let t = state.learner.tables.get(k as usize)?;
+    t.actions.get(action as usize).map(|a| a.target_force_n)
+}
+
+/// The robot and the objects now.
+pub fn world(model: &Model, state: &State, out: &mut String) {
+    let r = &state.robot;
+    if state.phase == Phase::Execution || state.phase == Phase::Finished {
+        let q: Vec<String> = r.q.iter().map(|v| format!("{v:+.3}")).collect();
+        let _ = writeln!(out, "arm q [rad]: [{}]", q.join(", "));
+        let _ = writeln!(
+            out,
+            "tool at {} m, normal force {:.3} N, contact {}, blade engaged {}",
+            fmt_vec(&r.tool_in_world_m),
+            r.normal_force_n,
+            r.in_contact,
+            r.blade_engaged
+        );
+    }
+    for (i, o) in state.objects.iter().enumerate() {
+        if !o.present {
+            continue;
+        }
+        let mut line = format!(
+            "  {:<12} {:<13} at {} m, seen `{}`",
+            object_name(model, i as u16),
+            o.class,
+            fmt_vec(&o.position_m),
+            o.seen_state
+        );
+        if let Some(ind) = &o.individual {
+            let cells = ind.skin.len().max(1) as f64;
+            let _ = write!(
+                line,
+                ", skin {:.1}% peeled, {:.1}% damaged, visible peeled {:.1}%",
+                100.0 * ind.peeled_cells as f64 / cells,
+                100.0 * ind.damaged_cells as f64 / cells,
+                100.0 * o.seen_peeled_fraction
+            );
+        }
+        let _ = writeln!(out, "{line}");
+    }
+}
+
+/// Everything: the header line, inference, attempts, world.
+pub fn full(model: &Model, state: &State) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "scenario `{}` seed {} — phase {:?}, seq {}, t {:.3} s",
+        model.spec.name,
+        state.seed,
+        state.phase,
+        state.last_seq.map_or("-".to_string(), |s| s.to_string()),
+        secs(state.sim_time_ns)
+    );
+    let d = &state.demo;
+    if d.source.is_some() {
+        let _ = writeln!(
+            out,
+            "demonstration: {} of {} frames at {:.0} Hz",
+            d.frames.len(),
+            d.frame_count,
+            d.rate_hz
+        );
+    }
+    inference(model, state, &mut out);
+    attempts(model, state, &mut out);
+    let _ = writeln!(out, "objects:");
+    world(model, state, &mut out);
+    if let Some(f) = &state.finished {
+        let _ = writeln!(
+            out,
+            "result: {} after {} attempts — {}",
+            if f.success { "success" } else { "no success" },
+            f.attempts,
+            f.summary
+        );
+    }
+    out
+}
