@@ -1,0 +1,154 @@
+//! The CLI contract (DESIGN §5) through the real binaries: exit codes 0 / 1 / 2, errors that
+//! name the file and the place, `replay --until` in the documented forms, `--verify`.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("lfd-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn bin(name: &str, args: &[&str]) -> Output {
+    let exe = match name {
+        "simulate" => env!("CARGO_BIN_EXE_simulate"),
+        "replay" => env!("CARGO_BIN_EXE_replay"),
+        _ => env!("CARGO_BIN_EXE_robot"),
+    };
+    Command::new(exe)
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("run the binary")
+}
+
+fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// One default-scenario log shared by the tests of this binary.
+fn default_log() -> &'static Path {
+    static LOG: OnceLock<PathBuf> = OnceLock::new();
+    LOG.get_or_init(|| {
+        let out = tmp("run.mcap");
+        let o = bin("simulate", &["-o", out.to_str().unwrap()]);
+        let (stdout, stderr) = text(&o);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "simulate failed:\n{stdout}\n{stderr}"
+        );
+        assert!(
+            stdout.contains("policy: approach(cucumber)"),
+            "summary lacks the policy:\n{stdout}"
+        );
+        assert!(
+            stdout.contains("attempts:"),
+            "summary lacks the attempts:\n{stdout}"
+        );
+        assert!(
+            stderr.is_empty(),
+            "simulate printed to stderr when piped:\n{stderr}"
+        );
+        out
+    })
+}
+
+#[test]
+fn replay_until_pik_shows_the_keypoint() {
+    let log = default_log().to_str().unwrap();
+    let o = bin("replay", &[log, "--until", "PIK", "2"]);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(stdout.contains("PIK 2  frame"), "{stdout}");
+    assert!(stdout.contains("hand (HandRight) at"), "{stdout}");
+}
+
+#[test]
+fn a_marker_not_in_the_log_exits_1() {
+    let log = default_log().to_str().unwrap();
+    let o = bin("replay", &[log, "--until", "PIK", "9"]);
+    let (_, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no PIK 9 in"), "{stderr}");
+}
+
+#[test]
+fn an_unknown_marker_or_pik_0_exits_2() {
+    let log = default_log().to_str().unwrap();
+    for args in [["--until", "frame", "3"], ["--until", "PIK", "0"]] {
+        let mut all = vec![log];
+        all.extend(args);
+        let o = bin("replay", &all);
+        let (_, stderr) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(stderr.starts_with("replay: --until:"), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn replay_json_and_verify() {
+    let log = default_log().to_str().unwrap();
+    let o = bin("replay", &[log, "--until", "attempt", "1", "--json"]);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    let doc: serde_json::Value = serde_json::from_str(&stdout).expect("valid JSON");
+    assert_eq!(doc["marker"], "attempt 1");
+    assert!(doc["state"]["learner"]["attempts"]
+        .as_array()
+        .is_some_and(|a| a.len() == 1));
+    let o = bin("replay", &[log, "--verify"]);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{stderr}");
+    assert!(stdout.contains("byte for byte"), "{stdout}");
+}
+
+#[test]
+fn a_malformed_scenario_names_file_line_and_field() {
+    let base = std::fs::read_to_string(repo().join("scenarios/cucumber.toml")).unwrap();
+    let bad = base.replacen("class = \"cucumber\"", "class = \"cucumbr\"", 1);
+    assert_ne!(bad, base, "the fixture edit did not apply");
+    let path = repo()
+        .join("scenarios")
+        .join(format!("bad-{}.toml", std::process::id()));
+    std::fs::write(&path, &bad).unwrap();
+    let o = bin(
+        "simulate",
+        &[
+            path.to_str().unwrap(),
+            "-o",
+            tmp("bad.mcap").to_str().unwrap(),
+        ],
+    );
+    let _ = std::fs::remove_file(&path);
+    let (_, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    let line = bad.lines().position(|l| l.contains("cucumbr")).unwrap() + 1;
+    assert!(
+        stderr.contains(&format!(".toml:{line}: objects[")),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("unknown object class `cucumbr`"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn not_an_mcap_file_exits_2() {
+    let path = tmp("not.mcap");
+    std::fs::write(&path, b"this is not a log").unwrap();
+    let o = bin("replay", &[path.to_str().unwrap()]);
+    let (_, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("not an MCAP file"), "{stderr}");
+}
