@@ -157,6 +157,8 @@ fn event_line(model: &Model, env: &Envelope) -> String {
 }
 
 fn verify(args: &Args, reader: &LogReader, model: &Model) -> anyhow::Result<()> {
+    reader.check_integrity()?;
+    println!("verify: every chunk, data and summary CRC is intact");
     let snapshots = lfd_log::verify_snapshots(reader, model)?;
     println!("verify: {snapshots} snapshots equal the state folded from seq 0");
     if reader.truncated().is_some() {
