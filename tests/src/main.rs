@@ -1,5 +1,8 @@
 //! lfd integration tests: one binary, one module per topic.
+mod bad_input;
 mod determinism;
+mod fuzz_regressions;
+mod golden;
 mod inference;
 mod learning;
 mod log;

@@ -22,8 +22,8 @@
 //!    posture) and waits for a camera frame of the scene after the contact.
 //! 6. `AttemptEvaluated` (the credited verdict, the reason, the stroke's force statistics) and
 //!    `QUpdated` (not for `Method::Fixed`); `ObjectChanged(Removed)` when the executor is done with
-//!    the individual (goal reached, gouged, no fresh strip left, or its attempt limit), or every
-//!    attempt under `Credit::FreshVegetable`.
+//!    the individual (goal reached, gouged, no fresh strip left, or its attempt limit) and another
+//!    vegetable follows, or after every attempt under `Credit::FreshVegetable`.
 //! 7. `RunFinished` when every vegetable is done or a limit is hit (`execution.max_attempts`,
 //!    `max_sim_time_s`).
 //!
@@ -342,7 +342,12 @@ pub fn decide_execution(model: &Model, wm: &WorldModel, state: &State, out: &mut
             })
         })
         .flatten();
-    let remove = eval.vegetable_done || model.spec.learning.credit == Credit::FreshVegetable;
+    // The individual leaves the board when the executor is done with it and another vegetable
+    // follows (the last one stays, peeled or not, for the camera and the summary), and after
+    // every attempt under FreshVegetable credit.
+    let more = state.exec.vegetable_index as usize + 1 < sequence.len();
+    let remove = (eval.vegetable_done && more)
+        || (!eval.vegetable_done && model.spec.learning.credit == Credit::FreshVegetable);
     out.push(at(Event::AttemptEvaluated(eval)));
     if let Some(u) = update {
         out.push(at(Event::QUpdated(u)));

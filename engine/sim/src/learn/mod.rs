@@ -17,8 +17,11 @@
 //!   from the start): with ε a uniformly random action, else the best, ties broken uniformly at
 //!   random (no force-ordering prior: that is what makes it the plain baseline).
 //! - `fixed` — one action at `fixed_force_n`, no choice and no Q update.
-//! - `signature` (ours) — like `paper` for the first attempt on a vegetable; after a failure the
-//!   next force comes from the failed attempts' force signatures ([`signature`]).
+//! - `signature` (ours) — the first attempt on a vegetable exploits the best action of its
+//!   cluster's table below the cluster's damage bound (a force that gouged one of its vegetables
+//!   is not exploited again); after a failure the next force comes from the failed attempts'
+//!   force signatures ([`signature`]): the sensed engaged fraction, the force profile and the
+//!   damage bracket, instead of a blind +0.3 N.
 
 pub mod kmeans;
 pub mod signature;

@@ -1,67 +1,7 @@
-//! The CLI contract (DESIGN §5) through the real binaries: exit codes 0 / 1 / 2, errors that
-//! name the file and the place, `replay --until` in the documented forms, `--verify`.
+//! The CLI contract (DESIGN §5): exit codes 0 / 1 / 2, errors that name the file and the place,
+//! `replay --until` in the documented forms, `--verify`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::OnceLock;
-
-fn repo() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("lfd-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
-}
-
-fn bin(name: &str, args: &[&str]) -> Output {
-    let exe = match name {
-        "simulate" => env!("CARGO_BIN_EXE_simulate"),
-        "replay" => env!("CARGO_BIN_EXE_replay"),
-        _ => env!("CARGO_BIN_EXE_robot"),
-    };
-    Command::new(exe)
-        .current_dir(repo())
-        .args(args)
-        .output()
-        .expect("run the binary")
-}
-
-fn text(o: &Output) -> (String, String) {
-    (
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
-
-/// One default-scenario log shared by the tests of this binary.
-fn default_log() -> &'static Path {
-    static LOG: OnceLock<PathBuf> = OnceLock::new();
-    LOG.get_or_init(|| {
-        let out = tmp("run.mcap");
-        let o = bin("simulate", &["-o", out.to_str().unwrap()]);
-        let (stdout, stderr) = text(&o);
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "simulate failed:\n{stdout}\n{stderr}"
-        );
-        assert!(
-            stdout.contains("policy: approach(cucumber)"),
-            "summary lacks the policy:\n{stdout}"
-        );
-        assert!(
-            stdout.contains("attempts:"),
-            "summary lacks the attempts:\n{stdout}"
-        );
-        assert!(
-            stderr.is_empty(),
-            "simulate printed to stderr when piped:\n{stderr}"
-        );
-        out
-    })
-}
+use super::*;
 
 #[test]
 fn replay_until_pik_shows_the_keypoint() {

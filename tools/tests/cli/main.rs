@@ -1,0 +1,73 @@
+//! The CLI through the real binaries, one module per topic. This file holds only the shared
+//! helpers (paths, running a binary, one default-scenario log per test process); each module
+//! owns its topic's tests and must not depend on another module's files.
+
+mod analyze;
+mod bad_input;
+mod contract;
+mod crash;
+mod export;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+pub fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+pub fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("lfd-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+pub fn bin(name: &str, args: &[&str]) -> Output {
+    let exe = match name {
+        "simulate" => env!("CARGO_BIN_EXE_simulate"),
+        "replay" => env!("CARGO_BIN_EXE_replay"),
+        "robot" => env!("CARGO_BIN_EXE_robot"),
+        "seeds" => env!("CARGO_BIN_EXE_seeds"),
+        other => panic!("no binary named {other} in lfd-tools"),
+    };
+    Command::new(exe)
+        .current_dir(repo())
+        .args(args)
+        .output()
+        .expect("run the binary")
+}
+
+pub fn text(o: &Output) -> (String, String) {
+    (
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// One default-scenario log shared by the tests of this binary.
+pub fn default_log() -> &'static Path {
+    static LOG: OnceLock<PathBuf> = OnceLock::new();
+    LOG.get_or_init(|| {
+        let out = tmp("run.mcap");
+        let o = bin("simulate", &["-o", out.to_str().unwrap()]);
+        let (stdout, stderr) = text(&o);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "simulate failed:\n{stdout}\n{stderr}"
+        );
+        assert!(
+            stdout.contains("policy: approach(cucumber)"),
+            "summary lacks the policy:\n{stdout}"
+        );
+        assert!(
+            stdout.contains("attempts:"),
+            "summary lacks the attempts:\n{stdout}"
+        );
+        assert!(
+            stderr.is_empty(),
+            "simulate printed to stderr when piped:\n{stderr}"
+        );
+        out
+    })
+}
