@@ -2,6 +2,8 @@
 //! errors once with the right exit code, and the summaries. The binaries in `src/bin/` only
 //! parse arguments and call these.
 
+pub mod analyze;
+pub mod export;
 pub mod run;
 pub mod summary;
 
