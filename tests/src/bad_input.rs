@@ -1,1 +1,405 @@
-//! Bad input at the library level: every case of the README's bad-input table (scenario, demo CSV, log) gets a clear error naming the file and the place.
+//! Bad input at the library level: every case of the README's bad-input table (scenario, demo
+//! CSV, log) gets a clear error naming the file and the place, checked as its exact text. Each
+//! case edits one thing of a real file of `scenarios/` (or of a real log written by lfd-log's
+//! `Recorder`) and goes through the same calls `simulate` and `replay` make: `Model::compile`
+//! then `Sim::compile` for a scenario, the CSV parser against the recorded scenario's scene,
+//! `LogReader` and `replay_until` for a log. The binaries' side (exit codes, printed once) is
+//! `tools/tests/cli/bad_input.rs`.
+
+use crate::log::testkit;
+
+use lfd_core::scenario::csv;
+use lfd_core::{reduce, Marker, Model, Sources, State, SCHEMA_VERSION};
+use lfd_log::{replay_until, LogError, LogReader, Recorder, RunMeta};
+use lfd_sim::Sim;
+
+/// The sources of a real scenario, with the paths as a user in the repository root names them
+/// (so the expected texts do not depend on where the repository is).
+fn real(name: &str) -> Sources {
+    let mut s = lfd_tests::sources(name);
+    s.scenario.path = format!("scenarios/{name}");
+    s
+}
+
+/// Replaces the first `from` of `text` by `to`, failing if the fixture edit does not apply.
+fn edit(text: &str, from: &str, to: &str) -> String {
+    assert!(text.contains(from), "the fixture has no `{from}`");
+    text.replacen(from, to, 1)
+}
+
+/// The 1-based line of the first line containing `needle`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines()
+        .position(|l| l.contains(needle))
+        .unwrap_or_else(|| panic!("no `{needle}` in the fixture"))
+        + 1
+}
+
+/// The error `simulate` gets for these sources: the model, then the simulator.
+fn compile_error(sources: &Sources) -> String {
+    match Model::compile(sources, None) {
+        Err(e) => e.to_string(),
+        Ok(model) => match Sim::compile(model) {
+            Err(e) => e.to_string(),
+            Ok(_) => panic!("the bad scenario compiled"),
+        },
+    }
+}
+
+#[test]
+fn scenario_missing_field() {
+    let mut s = real("cucumber.toml");
+    s.scenario.text = edit(&s.scenario.text, "seed = 1\n", "");
+    assert_eq!(
+        compile_error(&s),
+        "scenarios/cucumber.toml:1: missing field `seed`"
+    );
+}
+
+#[test]
+fn scenario_wrong_type() {
+    let mut s = real("cucumber.toml");
+    s.scenario.text = edit(&s.scenario.text, "seed = 1\n", "seed = \"one\"\n");
+    let line = line_of(&s.scenario.text, "seed = \"one\"");
+    assert_eq!(
+        compile_error(&s),
+        format!("scenarios/cucumber.toml:{line}: seed: invalid type: string \"one\", expected u64")
+    );
+}
+
+#[test]
+fn scenario_negative_stiffness() {
+    let mut s = real("cucumber.toml");
+    s.database.text = edit(
+        &s.database.text,
+        "youngs_modulus_pa = 2.5e6",
+        "youngs_modulus_pa = -2.5e6",
+    );
+    let line = line_of(&s.database.text, "youngs_modulus_pa = -2.5e6");
+    assert_eq!(
+        compile_error(&s),
+        format!(
+            "objects.toml:{line}: classes.cucumber.youngs_modulus_pa: must be > 0, got -2500000"
+        )
+    );
+}
+
+#[test]
+fn scenario_unknown_object_class() {
+    let mut s = real("cucumber.toml");
+    s.scenario.text = edit(
+        &s.scenario.text,
+        "class = \"cucumber\"",
+        "class = \"cucumbr\"",
+    );
+    let line = line_of(&s.scenario.text, "cucumbr");
+    let e = compile_error(&s);
+    assert!(
+        e.starts_with(&format!(
+            "scenarios/cucumber.toml:{line}: objects[1].class: unknown object class `cucumbr` \
+             (the database has: apple, bowl, "
+        )),
+        "{e}"
+    );
+}
+
+#[test]
+fn scenario_radius_not_positive() {
+    let mut s = real("cucumber.toml");
+    s.database.text = edit(&s.database.text, "radius_m = 0.022", "radius_m = 0.0");
+    let line = line_of(&s.database.text, "radius_m = 0.0");
+    assert_eq!(
+        compile_error(&s),
+        format!(
+            "objects.toml:{line}: classes.cucumber.radius_m: a capsule needs radius_m > 0 and \
+             length_m > 0"
+        )
+    );
+}
+
+#[test]
+fn scenario_vegetable_sunk_into_the_board() {
+    let mut s = real("cucumber.toml");
+    s.scenario.text = edit(
+        &s.scenario.text,
+        "position_m = [0.70, -0.40, -0.128]",
+        "position_m = [0.70, -0.40, -0.145]",
+    );
+    let line = line_of(&s.scenario.text, "position_m = [0.70, -0.40, -0.145]");
+    assert_eq!(
+        compile_error(&s),
+        format!(
+            "scenarios/cucumber.toml:{line}: objects[1].position_m: `cucumber` sinks into the \
+             cutting board `cutting_board`: its bottom is at z = -0.167 m, the board top at \
+             z = -0.150 m (a resting object's centroid is the board top plus its radius)"
+        )
+    );
+}
+
+#[test]
+fn scenario_demo_object_off_the_table() {
+    let mut s = real("cucumber.toml");
+    // Beside the board (its footprint is y −0.50 … −0.30), 10 cm above the table.
+    s.scenario.text = edit(
+        &s.scenario.text,
+        "position_m = [0.70, -0.40, -0.128]",
+        "position_m = [0.70, -0.20, 0.0]",
+    );
+    let line = line_of(&s.scenario.text, "position_m = [0.70, -0.20, 0.0]");
+    assert_eq!(
+        compile_error(&s),
+        format!(
+            "scenarios/cucumber.toml:{line}: objects[1].position_m: `cucumber` is off the table: \
+             demo.steps[0] works on it, but its bottom is at z = -0.022 m, neither on the \
+             cutting board `cutting_board` (top at z = -0.150 m, 0.3 × 0.2 m around its centre) \
+             nor on the table it stands on (z = -0.170 m)"
+        )
+    );
+}
+
+#[test]
+fn scenario_object_under_the_table() {
+    let mut s = real("pick_place.toml");
+    s.scenario.text = edit(
+        &s.scenario.text,
+        "position_m = [0.72, -0.62, -0.135]",
+        "position_m = [0.72, -0.62, -0.40]",
+    );
+    let line = line_of(&s.scenario.text, "position_m = [0.72, -0.62, -0.40]");
+    assert_eq!(
+        compile_error(&s),
+        format!(
+            "scenarios/pick_place.toml:{line}: objects[2].position_m: `bowl` is under the table: \
+             its bottom is at z = -0.435 m, the table top (where the cutting board \
+             `cutting_board` stands) at z = -0.170 m"
+        )
+    );
+}
+
+/// The geometric checks accept every real scenario (they would be useless if they refused
+/// the scenes the project ships).
+#[test]
+fn every_real_scenario_passes_the_scene_checks() {
+    for name in [
+        "cucumber.toml",
+        "cucumber_recorded.toml",
+        "vegetables.toml",
+        "pick_place.toml",
+        "scoop.toml",
+    ] {
+        let model = Model::compile(&real(name), None).unwrap_or_else(|e| panic!("{e}"));
+        let sf = &model.sources.scenario;
+        if let Err(e) = model.spec.demo.validate(&sf.path, &sf.text, &model.objects) {
+            panic!("{name}: {e}");
+        }
+    }
+}
+
+/// The recorded demonstration and the scene it is parsed against.
+fn recorded() -> (String, Model) {
+    let s = real("cucumber_recorded.toml");
+    let csv = s.demo_csv.clone().expect("a recorded scenario").text;
+    (csv, Model::compile(&s, None).expect("compiles"))
+}
+
+const CSV: &str = "demos/cucumber_mocap_60hz.csv";
+
+fn csv_error(text: &str, model: &Model) -> String {
+    match csv::parse(CSV, text, &model.objects) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("the bad CSV parsed"),
+    }
+}
+
+/// Drops column `name` from the header and from every row.
+fn drop_column(text: &str, name: &str) -> String {
+    let mut col = None;
+    let mut out = String::new();
+    for l in text.lines() {
+        if l.starts_with('#') {
+            out.push_str(l);
+        } else {
+            let fields: Vec<&str> = l.split(',').collect();
+            let c = *col.get_or_insert_with(|| {
+                fields
+                    .iter()
+                    .position(|f| *f == name)
+                    .unwrap_or_else(|| panic!("no column {name}"))
+            });
+            let kept: Vec<&str> = fields
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != c)
+                .map(|(_, f)| *f)
+                .collect();
+            out.push_str(&kept.join(","));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn demo_csv_missing_column() {
+    let (text, model) = recorded();
+    let bad = drop_column(&text, "obj.cucumber.z");
+    let line = line_of(&bad, "t_s,");
+    assert_eq!(
+        csv_error(&bad, &model),
+        format!(
+            "{CSV}:{line}: column `obj.cucumber.z` is missing: the scenario declares object \
+             `cucumber`; leave its fields empty in rows where it is not detected"
+        )
+    );
+}
+
+/// The first data row's line and its fields.
+fn first_row(text: &str) -> (usize, String) {
+    let header = line_of(text, "t_s,");
+    (
+        header + 1,
+        text.lines().nth(header).expect("a row").to_string(),
+    )
+}
+
+#[test]
+fn demo_csv_nan() {
+    let (text, model) = recorded();
+    let (line, row) = first_row(&text);
+    let mut fields: Vec<&str> = row.split(',').collect();
+    fields[4] = "NaN"; // HandRight_x
+    let bad = edit(&text, &row, &fields.join(","));
+    assert_eq!(
+        csv_error(&bad, &model),
+        format!(
+            "{CSV}:{line}: column `HandRight_x`: `NaN` is not a finite number (leave the field \
+             empty for an untracked joint or an undetected object)"
+        )
+    );
+}
+
+#[test]
+fn demo_csv_time_going_back() {
+    let (text, model) = recorded();
+    let (line, _) = first_row(&text);
+    // The third row gets the first row's time.
+    let third = text.lines().nth(line + 1).expect("a third row").to_string();
+    let mut fields: Vec<&str> = third.split(',').collect();
+    let second_t = text
+        .lines()
+        .nth(line)
+        .expect("a second row")
+        .split(',')
+        .next();
+    fields[0] = "0.00000";
+    let bad = edit(&text, &third, &fields.join(","));
+    assert_eq!(
+        csv_error(&bad, &model),
+        format!(
+            "{CSV}:{}: column `t_s`: time 0 s is not after the previous row's {} s (times must \
+             increase)",
+            line + 2,
+            second_t.expect("a time").parse::<f64>().expect("a number")
+        )
+    );
+}
+
+/// A real log of lfd-log's small test run, written by the real `Recorder`.
+fn log_bytes(run: &RunMeta) -> (Model, Vec<u8>) {
+    let model = testkit::model();
+    let mut rec = Recorder::in_memory("run.mcap", &model.sources, run).expect("recorder");
+    let mut state = State::initial(&model);
+    for env in testkit::Run::all(&model, testkit::Shape::TINY) {
+        reduce(&model, &mut state, &env).expect("valid run");
+        rec.record(&env, &state).expect("record");
+    }
+    (model, rec.finish().expect("finish").into_inner())
+}
+
+fn open_error(bytes: Vec<u8>) -> LogError {
+    LogReader::from_bytes_named("run.mcap", bytes).expect_err("the bad log opened")
+}
+
+#[test]
+fn log_truncated_reads_up_to_the_last_complete_chunk() {
+    let (model, bytes) = log_bytes(&RunMeta::of_model(&testkit::model()));
+    let full = LogReader::from_bytes_named("run.mcap", bytes.clone()).expect("open");
+    let c = full.chunks()[2];
+    let cut = (c.offset + c.length / 2) as usize;
+    let r = LogReader::from_bytes_named("run.mcap", bytes[..cut].to_vec()).expect("recovers");
+    let t = r.truncated().expect("a truncation notice");
+    let before = full.chunks()[1];
+    assert_eq!(
+        t.message,
+        format!(
+            "log truncated after seq {} (2 complete chunks recovered, {} bytes of {cut}; the scan \
+             stopped at byte {}: the record there (opcode 0x06) claims {} bytes, but the file \
+             ends {} bytes after its header)",
+            t.last_seq,
+            before.offset + before.length,
+            c.offset,
+            c.length - 9,
+            cut as u64 - c.offset - 9
+        )
+    );
+    let end = replay_until(&r, &model, Marker::End).expect("replays what it recovered");
+    assert_eq!(end.last.map(|e| e.seq), Some(t.last_seq));
+    // Cut inside the header: nothing to recover.
+    let e = open_error(bytes[..40].to_vec());
+    assert_eq!(e.exit_code(), 2);
+    assert_eq!(
+        e.to_string(),
+        "run.mcap: file: not an lfd log (or truncated before its header): no `lfd.run` metadata; \
+         the scan stopped at byte 32: MCAP file ended in the middle of a record"
+    );
+}
+
+#[test]
+fn log_flipped_byte_in_a_chunk() {
+    let (model, mut bytes) = log_bytes(&RunMeta::of_model(&testkit::model()));
+    let c = LogReader::from_bytes(bytes.clone()).expect("open").chunks()[1];
+    bytes[(c.offset + c.length / 2) as usize] ^= 0x10;
+    let r = LogReader::from_bytes_named("run.mcap", bytes).expect("the summary is intact");
+    // Replay reads chunks through their index without their CRC (a flip inside a float of a
+    // payload decodes); `replay --verify` checks every CRC and names the chunk.
+    let e = r.check_integrity().expect_err("the CRC");
+    assert_eq!(e.exit_code(), 2);
+    let e = e.to_string();
+    assert!(
+        e.starts_with(&format!(
+            "run.mcap: chunk at byte {}: Chunk CRC failed (expected ",
+            c.offset
+        )),
+        "{e}"
+    );
+    let _ = model;
+}
+
+#[test]
+fn log_wrong_schema_version() {
+    let model = testkit::model();
+    let mut run = RunMeta::of_model(&model);
+    run.schema_version = SCHEMA_VERSION + 1;
+    let (_, bytes) = log_bytes(&run);
+    let e = open_error(bytes);
+    assert_eq!(e.exit_code(), 2);
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "run.mcap: log schema version {}, this build reads {SCHEMA_VERSION}",
+            SCHEMA_VERSION + 1
+        )
+    );
+}
+
+#[test]
+fn log_not_mcap_at_all() {
+    let e = open_error(b"t_s,HandRight_x\n0.0,0.4\n".to_vec());
+    assert_eq!(e.exit_code(), 2);
+    assert_eq!(e.to_string(), "run.mcap: not an MCAP file (bad magic)");
+    let e = open_error(Vec::new());
+    assert_eq!(
+        e.to_string(),
+        "run.mcap: file: empty file (0 bytes): not an MCAP log"
+    );
+}

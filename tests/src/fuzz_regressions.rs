@@ -1,1 +1,240 @@
-//! Regression tests from fuzzing: every minimised crash the fuzz targets in `fuzz/` found, kept as an input that must now give a clear error.
+//! Regression tests from fuzzing: every minimised crash the fuzz targets in `fuzz/` found,
+//! kept as an input under `tests/fuzz-regressions/<target>/` that must now give a clear error.
+//! Each input goes through the same calls as its fuzz target (`fuzz/fuzz_targets/*.rs`), inside
+//! `catch_unwind`, so a regression fails the test instead of aborting the run; a named test per
+//! crash pins the exact error text, and a sweep runs every file of the folders (an input added
+//! there is tested without a code change). A crash that aborts (an allocation failure) still
+//! aborts the test binary: that is the loudest failure there is.
+
+use std::path::{Path, PathBuf};
+
+use lfd_core::scenario::{csv, references, SourceFile, Sources};
+use lfd_core::{Marker, Model};
+use lfd_log::{fold_all, replay_until, verify_snapshots, LogReader};
+
+fn dir(target: &str) -> PathBuf {
+    lfd_tests::repo_root()
+        .join("tests/fuzz-regressions")
+        .join(target)
+}
+
+fn inputs(target: &str) -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir(target))
+        .map(|d| d.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    v.retain(|p| p.is_file());
+    v.sort();
+    v
+}
+
+fn name_of(p: &Path) -> String {
+    p.file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("input")
+        .to_string()
+}
+
+/// What the log target does with bytes: every error it met, in order (the first is the one
+/// `replay` would print).
+fn log_errors(name: &str, bytes: Vec<u8>) -> Vec<String> {
+    let mut errors = Vec::new();
+    let reader = match LogReader::from_bytes_named(name, bytes) {
+        Ok(r) => r,
+        Err(e) => return vec![e.to_string()],
+    };
+    if let Err(e) = reader.check_integrity() {
+        errors.push(e.to_string());
+    }
+    if let Ok(events) = reader.events_from(0) {
+        if let Some(Err(e)) = events.into_iter().find(Result::is_err) {
+            errors.push(e.to_string());
+        }
+    }
+    let model = match Model::compile(&reader.sources(), None) {
+        Ok(m) => m,
+        Err(e) => {
+            errors.push(e.to_string());
+            return errors;
+        }
+    };
+    if let Err(e) = fold_all(&reader, &model, |_, _| {}) {
+        errors.push(e.to_string());
+    }
+    if let Err(e) = verify_snapshots(&reader, &model) {
+        errors.push(e.to_string());
+    }
+    let mut markers: Vec<Marker> = reader.toc().markers.iter().map(|m| m.marker).collect();
+    markers.truncate(16);
+    markers.extend([
+        Marker::End,
+        Marker::Seq(0),
+        Marker::TimeNs(reader.toc().last_time_ns / 2),
+    ]);
+    for s in reader.snapshots().iter().take(4) {
+        markers.push(Marker::Seq(s.after_seq));
+        if let Err(e) = reader.read_snapshot(s.after_seq) {
+            errors.push(e.to_string());
+        }
+    }
+    for m in markers {
+        if let Err(e) = replay_until(&reader, &model, m) {
+            errors.push(e.to_string());
+        }
+    }
+    errors
+}
+
+const SCENARIO: &str = include_str!("../../scenarios/cucumber.toml");
+const DATABASE: &str = include_str!("../../scenarios/objects.toml");
+
+fn file(path: &str, text: &str) -> SourceFile {
+    SourceFile {
+        path: path.into(),
+        text: text.into(),
+    }
+}
+
+/// What the scenario target does with bytes (first byte: 0 scenario, 1 database).
+fn scenario_error(data: &[u8]) -> Option<String> {
+    let (&mode, rest) = data.split_first()?;
+    let text = std::str::from_utf8(rest).ok()?;
+    let (scenario, database) = if mode % 2 == 0 {
+        (text, DATABASE)
+    } else {
+        (SCENARIO, text)
+    };
+    let recorded = references("fuzz.toml", scenario)
+        .ok()
+        .and_then(|r| r.demo_csv)
+        .is_some();
+    let sources = Sources {
+        scenario: file("fuzz.toml", scenario),
+        database: file("objects.toml", database),
+        robot: file("robots/baxter_right_arm.urdf", ""),
+        skills: file("skills/skills.csv", ""),
+        demo_csv: recorded.then(|| file("demos/cucumber_mocap_60hz.csv", "")),
+    };
+    let model = match Model::compile(&sources, None) {
+        Ok(m) => m,
+        Err(e) => return Some(e.to_string()),
+    };
+    let sf = &model.sources.scenario;
+    model
+        .spec
+        .demo
+        .validate(&sf.path, &sf.text, &model.objects)
+        .err()
+        .map(|e| e.to_string())
+}
+
+/// What the CSV target does with bytes.
+fn csv_error(data: &[u8]) -> Option<String> {
+    let text = std::str::from_utf8(data).ok()?;
+    let sources = lfd_tests::sources("cucumber_recorded.toml");
+    let model = Model::compile(&sources, None).expect("the recorded scenario compiles");
+    csv::parse("demo.csv", text, &model.objects)
+        .err()
+        .map(|e| e.to_string())
+}
+
+/// Runs `f` and fails the test (naming the input) if it panics.
+fn no_panic<T>(what: &str, f: impl FnOnce() -> T) -> T {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+        Ok(v) => v,
+        Err(_) => panic!("{what}: panicked"),
+    }
+}
+
+#[test]
+fn every_kept_log_input_gives_clear_errors() {
+    for p in inputs("log_reader") {
+        let name = name_of(&p);
+        let bytes = std::fs::read(&p).expect("read the input");
+        let errors = no_panic(&name, || log_errors(&name, bytes.clone()));
+        for e in &errors {
+            assert!(
+                e.starts_with(&format!("{name}: ")) || e.starts_with("no "),
+                "{name}: {e}"
+            );
+            assert!(!e.contains("failed unexpectedly"), "{name}: {e}");
+        }
+        // The file path (`LogReader::open`, which reads the summary through the file) must
+        // agree with the in-memory one.
+        let tmp = std::env::temp_dir().join(format!("lfd-fuzz-{}-{name}", std::process::id()));
+        std::fs::write(&tmp, &bytes).expect("write a temp file");
+        let opened = no_panic(&name, || LogReader::open(&tmp).map(|_| ()));
+        let _ = std::fs::remove_file(&tmp);
+        let in_memory = LogReader::from_bytes_named(&name, bytes).map(|_| ());
+        match (opened, in_memory) {
+            (Ok(()), Ok(())) => {}
+            (Err(a), Err(b)) => assert_eq!(
+                a.to_string().replacen(&tmp.display().to_string(), &name, 1),
+                b.to_string(),
+                "{name}"
+            ),
+            (a, b) => panic!("{name}: open {a:?}, from_bytes {b:?}"),
+        }
+    }
+}
+
+#[test]
+fn every_kept_scenario_input_gives_a_clear_error_or_compiles() {
+    for p in inputs("scenario") {
+        let name = name_of(&p);
+        let bytes = std::fs::read(&p).expect("read the input");
+        if let Some(e) = no_panic(&name, || scenario_error(&bytes)) {
+            assert!(
+                e.starts_with("fuzz.toml:") || e.starts_with("objects.toml:"),
+                "{name}: {e}"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_kept_csv_input_gives_a_clear_error_or_parses() {
+    for p in inputs("demo_csv") {
+        let name = name_of(&p);
+        let bytes = std::fs::read(&p).expect("read the input");
+        if let Some(e) = no_panic(&name, || csv_error(&bytes)) {
+            assert!(e.starts_with("demo.csv"), "{name}: {e}");
+        }
+    }
+}
+
+/// Found by the log target in its first second: a snapshot whose bincode payload claims a
+/// string of ~2^60 bytes. bincode allocated the claimed length before reading it, and the
+/// allocation failure aborted the process (`replay --verify` or a seek to that snapshot).
+/// Now the payload decodes under a limit and the snapshot is reported as corrupt.
+#[test]
+fn snapshot_with_a_huge_length_prefix() {
+    let name = "snapshot-huge-length-prefix.mcap";
+    let bytes = std::fs::read(dir("log_reader").join(name)).expect("read the input");
+    let errors = no_panic(name, || log_errors(name, bytes));
+    assert!(
+        errors
+            .iter()
+            .any(|e| e.contains("snapshot: cannot decode lfd_log::meta::Snapshot")),
+        "{errors:#?}"
+    );
+}
+
+/// Found by the log target: an uncompressed log whose footer puts the summary section at byte
+/// 25918, inside the data section. The MCAP library's summary reader then parsed the chunk
+/// there and overflowed its count of the chunk's bytes on an inner record longer than the
+/// chunk (a panic in debug builds; in release builds it read past the chunk). Now the summary
+/// section is checked to be whole summary records before the library parses it.
+#[test]
+fn footer_pointing_into_the_data_section() {
+    let name = "footer-points-into-the-data-section.mcap";
+    let bytes = std::fs::read(dir("log_reader").join(name)).expect("read the input");
+    let errors = no_panic(name, || log_errors(name, bytes));
+    assert_eq!(
+        errors,
+        [format!(
+            "{name}: summary section: the file ends like a complete log but its summary is \
+             unreadable: the footer puts the summary section at byte 25918, but byte 25918 \
+             starts a record of opcode 0x00, which a summary section does not hold"
+        )]
+    );
+}

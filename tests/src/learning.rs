@@ -195,9 +195,15 @@ fn kmeans_separates_soft_from_hard_produce() {
     assert_eq!(of("carrot"), 1, "carrot is hard");
     assert_eq!(of("potato"), 1, "potato is hard");
     assert_ne!(of("tomato"), of("potato"));
+    // The Q tables' states are the task class's states: unpeeled, the goal, and the gouged
+    // flesh the camera can see.
     assert_eq!(
         c.state_labels,
-        vec!["unpeeled".to_string(), "peeled".to_string()]
+        vec![
+            "unpeeled".to_string(),
+            "peeled".to_string(),
+            "damaged".to_string()
+        ]
     );
 }
 

@@ -5,7 +5,7 @@
 //! simulator.
 
 #[path = "../../engine/log/src/testkit.rs"]
-mod testkit;
+pub(crate) mod testkit;
 
 use std::sync::OnceLock;
 

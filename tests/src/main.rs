@@ -1,4 +1,5 @@
 //! lfd integration tests: one binary, one module per topic.
+mod analyze;
 mod bad_input;
 mod determinism;
 mod fuzz_regressions;
@@ -8,4 +9,5 @@ mod learning;
 mod log;
 mod physics;
 mod replay;
+mod resume;
 mod world;

@@ -779,7 +779,9 @@ fn golden_pressing_trajectory() {
 
 /// The golden bits of [`golden_pressing_trajectory`] (update only for an intended change, and
 /// say why in the commit).
-const GOLDEN: &str = "digest 9cf1afb98ea152db\n\
-q be92ac0856de5d63 bfe197731cbd97c3 3e8ddd0c63dbaad0 3fe7ffe0f32aa19f 3eb58a5946bc76a2 3ff428169bf5014a 3e556a5e1c64f637\n\
-normal 3fffc5bd533db6b1\n\
-wrench 3ff1cc16bb55efe6 bf41416619580625 4024a33d3f76c904";
+/// Re-blessed for the z-axis fast paths of the dynamics and the exactly symmetric inertia blocks
+/// of ABA/CRBA (floating-point rounding only: q moved in the last 1–3 significant digits shown).
+const GOLDEN: &str = "digest d5bd17eb8713a577\n\
+q be92ac0856d2d24a bfe197731cbd97c0 3e8ddd0c63b6ceb2 3fe7ffe0f32aa19a 3eb58a5946b4ceb9 3ff428169bf50142 3e556a5e1c298269\n\
+normal 3fffc5bd533da80c\n\
+wrench 3ff1cc16bb55ea83 bf414166195b7ef4 4024a33d3f76c939";

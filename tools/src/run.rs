@@ -1,9 +1,14 @@
 //! Running a scenario into a log: compile the model and the simulator, drive `lfd_sim::run`
 //! and hand every event to the [`lfd_log::Recorder`]. Also the in-memory variant used by
-//! `replay --verify` (re-simulation must equal the log byte for byte) and by the tests.
+//! `replay --verify` (re-simulation must equal the log byte for byte) and by the tests, and
+//! [`resume_file`] (`simulate --resume`): a killed run's log continued from its own sources
+//! and seed (the log side — the continuation point, the checks, the safe replacement of the
+//! file — is `lfd_log::resume`).
 
 use std::io::{Cursor, Seek, Write};
 use std::path::Path;
+
+use lfd_log::resume::{Inspection, ResumeError, Resumed};
 
 use anyhow::Context as _;
 use lfd_core::{Envelope, Model, Sources, State};
@@ -94,4 +99,94 @@ pub fn first_divergence(
             _ => {}
         }
     }
+}
+
+/// What `simulate --resume` did.
+#[derive(Debug)]
+pub enum ResumeOutcome {
+    /// The log was already complete; it was not touched.
+    Complete { events: u64 },
+    /// The log was continued and replaced by the finished log.
+    Resumed {
+        resumed: Resumed,
+        /// The simulator of the log's own sources and seed, and the final State.
+        sim: Box<Sim>,
+        state: Box<State>,
+    },
+}
+
+/// The first source whose text differs between two source sets (None: the same files,
+/// whatever their paths).
+fn differing_source(a: &Sources, b: &Sources) -> Option<String> {
+    let (fa, fb) = (a.files(), b.files());
+    if fa.len() != fb.len() {
+        return Some(format!(
+            "{} source files against {} (a recorded demonstration on one side only)",
+            fa.len(),
+            fb.len()
+        ));
+    }
+    fa.iter()
+        .zip(&fb)
+        .find(|(x, y)| x.text != y.text)
+        .map(|(x, y)| format!("`{}` differs from the log's `{}`", x.path, y.path))
+}
+
+/// Continues the killed run whose log is `log` and replaces the log by the finished one
+/// (written next to it first, renamed at the end: the log is never lost). The scenario, the
+/// seed and every source come from the log itself; `scenario` and `seed`, when given, must
+/// match them. `progress` is called after every event of the continuation.
+pub fn resume_file(
+    log: &Path,
+    scenario: Option<&Path>,
+    seed: Option<u64>,
+    mut progress: impl FnMut(&Envelope, &State),
+) -> anyhow::Result<ResumeOutcome> {
+    let inspection = lfd_log::resume::inspect(log)?;
+    let (run, sources) = match &inspection {
+        Inspection::Complete { run, sources, .. } => (run.as_ref(), sources.as_ref()),
+        Inspection::Truncated(plan) => (plan.run_meta(), plan.sources()),
+    };
+    if let Some(s) = seed {
+        anyhow::ensure!(
+            s == run.seed,
+            "--seed {s} does not match the seed {} of {}: a resumed run continues the log's own run (omit --seed, or pass --seed {})",
+            run.seed,
+            log.display(),
+            run.seed
+        );
+    }
+    if let Some(path) = scenario {
+        let given = lfd_log::load_sources(path)?;
+        if let Some(why) = differing_source(&given, sources) {
+            anyhow::bail!(
+                "scenario {} does not match the scenario {} of {} ({why}): a resumed run continues the log's own run (omit SCENARIO, or pass the log's)",
+                path.display(),
+                sources.scenario.path,
+                log.display()
+            );
+        }
+    }
+    let plan = match inspection {
+        Inspection::Complete { events, .. } => return Ok(ResumeOutcome::Complete { events }),
+        Inspection::Truncated(plan) => *plan,
+    };
+    let run = plan.run_meta();
+    let sim = compile(plan.sources(), Some(run.seed))
+        .with_context(|| format!("{}: compiling the log's own sources", log.display()))?;
+    let lfd_log::resume::Continuation {
+        mut state,
+        mut sink,
+    } = plan.begin(&sim.model)?;
+    lfd_sim::run(&sim, &mut state, |env, st| {
+        sink.record(env, st)?;
+        progress(env, st);
+        Ok::<(), ResumeError>(())
+    })?;
+    let resumed = sink.finish()?;
+    Ok(ResumeOutcome::Resumed {
+        resumed,
+        sim: Box::new(sim),
+        state: Box::new(state),
+    })
 }

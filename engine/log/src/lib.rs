@@ -8,6 +8,7 @@ pub mod error;
 pub mod meta;
 pub mod reader;
 pub mod replay;
+pub mod resume;
 pub mod sources;
 pub mod writer;
 

@@ -12,7 +12,7 @@
 //! Every decoded event is checked: it decodes completely, it sits on its event's channel, the
 //! MCAP header agrees with the payload (log time = sim time, sequence = seq), seqs are
 //! consecutive and times never decrease. Nothing here panics on any bytes: lengths are bounded
-//! before anything is allocated, and the MCAP library is called behind a guard that turns a
+//! before anything is allocated (payloads decode under a bincode limit), and the MCAP library is called behind a guard that turns a
 //! panic into [`LogError::Internal`]. This module never writes.
 
 use std::collections::BTreeMap;
@@ -43,6 +43,35 @@ use crate::writer::{ENCODING, ROLES};
 /// plus at most one large message (a snapshot); the bound keeps a corrupt length from
 /// allocating without limit.
 pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
+/// The most a decoded payload may claim for its strings and containers (bincode's decode
+/// limit, in bytes of memory). Without it a corrupt length prefix (a string "of 2^40 bytes")
+/// makes bincode allocate that much before it finds the payload too short: an abort, not an
+/// error. A payload is at most one record ([`MAX_RECORD_BYTES`]), and no real payload claims
+/// more memory than that for its contents.
+pub const MAX_DECODE_BYTES: usize = MAX_RECORD_BYTES;
+
+/// Decodes a payload read from a log: lfd's bincode configuration (the bytes are those of
+/// `lfd_core::codec`) with a decode-time limit of [`MAX_DECODE_BYTES`], so a length prefix is
+/// never taken at its word. Every byte must be consumed.
+pub(crate) fn decode_payload<T: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+) -> Result<T, codec::DecodeError> {
+    let type_name = std::any::type_name::<T>();
+    let config = codec::config().with_limit::<MAX_DECODE_BYTES>();
+    let (value, used) = bincode::serde::decode_from_slice::<T, _>(bytes, config)
+        .map_err(|source| codec::DecodeError { type_name, source })?;
+    if used != bytes.len() {
+        return Err(codec::DecodeError {
+            type_name,
+            source: bincode::error::DecodeError::OtherString(format!(
+                "{} trailing bytes after the value",
+                bytes.len() - used
+            )),
+        });
+    }
+    Ok(value)
+}
 
 /// The name of a log read from memory, in messages.
 pub const MEMORY_NAME: &str = "<memory>";
@@ -223,9 +252,159 @@ fn feed_linear(reader: &mut LinearReader, bytes: &[u8], fed: &mut usize, n: usiz
     *fed += k;
 }
 
+/// Whether `records` is whole records end to end (opcode, u64 length, body). The MCAP
+/// library's linear reader takes an uncompressed chunk's inner lengths at their word and
+/// overflows its count of the bytes left (a panic in debug builds, a read past the chunk in
+/// release builds): such a chunk is refused before the library sees it.
+fn records_tile(records: &[u8]) -> bool {
+    let mut at = 0usize;
+    while at < records.len() {
+        let Some(head) = records.get(at..at + 9) else {
+            return false;
+        };
+        let len = u64::from_le_bytes([
+            head[1], head[2], head[3], head[4], head[5], head[6], head[7], head[8],
+        ]);
+        match usize::try_from(len)
+            .ok()
+            .and_then(|n| at.checked_add(9)?.checked_add(n))
+        {
+            Some(end) if end <= records.len() => at = end,
+            _ => return false,
+        }
+    }
+    true
+}
+
+/// Opcodes of the records a summary section may hold.
+const SUMMARY_OPCODES: [u8; 7] = [
+    op::SCHEMA,
+    op::CHANNEL,
+    op::CHUNK_INDEX,
+    op::ATTACHMENT_INDEX,
+    op::STATISTICS,
+    op::METADATA_INDEX,
+    op::SUMMARY_OFFSET,
+];
+
+/// The footer record (opcode, length, summary start, summary offset start, CRC) and the magic.
+const FOOTER_TAIL_BYTES: usize = 9 + 20 + 8;
+
+/// Where the footer says the summary section starts (None: no footer, or no summary).
+fn footer_summary_start(tail: &[u8]) -> Option<u64> {
+    let t = tail.get(tail.len().checked_sub(FOOTER_TAIL_BYTES)?..)?;
+    if t[0] != op::FOOTER || t[1..9] != 20u64.to_le_bytes() || t[29..] != *MAGIC {
+        return None;
+    }
+    let start = u64::from_le_bytes(t[9..17].try_into().ok()?);
+    (start != 0).then_some(start)
+}
+
+/// Checks, before the MCAP library parses it, that the summary section the footer points at
+/// (`section`, from byte `start` up to the footer) is whole records of the kinds a summary
+/// holds. A corrupt footer can point into the data section, where the library's summary
+/// reader would parse chunks (see [`records_tile`]).
+fn check_summary_section(start: u64, section: &[u8]) -> Result<(), String> {
+    let mut at = 0usize;
+    while at < section.len() {
+        let Some(head) = section.get(at..at + 9) else {
+            return Err(format!(
+                "the summary section (from byte {start}) ends inside a record header at byte {}",
+                start + at as u64
+            ));
+        };
+        if !SUMMARY_OPCODES.contains(&head[0]) {
+            return Err(format!(
+                "the footer puts the summary section at byte {start}, but byte {} starts a \
+                 record of opcode {:#04x}, which a summary section does not hold",
+                start + at as u64,
+                head[0]
+            ));
+        }
+        let len = u64::from_le_bytes([
+            head[1], head[2], head[3], head[4], head[5], head[6], head[7], head[8],
+        ]);
+        match usize::try_from(len)
+            .ok()
+            .and_then(|n| at.checked_add(9)?.checked_add(n))
+        {
+            Some(end) if end <= section.len() => at = end,
+            _ => {
+                return Err(format!(
+                    "the summary record at byte {} claims {len} bytes, past the footer",
+                    start + at as u64
+                ))
+            }
+        }
+    }
+    Ok(())
+}
+
+/// [`check_summary_section`] on a log in memory. Ok when there is no footer or no summary
+/// (the summary reader then says so itself).
+fn check_summary_bytes(bytes: &[u8]) -> Result<(), String> {
+    let Some(start) = footer_summary_start(bytes) else {
+        return Ok(());
+    };
+    let footer_at = bytes.len() - FOOTER_TAIL_BYTES;
+    let Some(section) = usize::try_from(start)
+        .ok()
+        .filter(|s| *s >= MAGIC.len() && *s <= footer_at)
+        .map(|s| &bytes[s..footer_at])
+    else {
+        return Err(format!(
+            "the footer puts the summary section at byte {start}, outside the file's {} bytes \
+             of records",
+            footer_at
+        ));
+    };
+    check_summary_section(start, section)
+}
+
+/// [`check_summary_section`] on a log file of `len` bytes.
+fn check_summary_file(file: &mut File, len: u64) -> Result<(), String> {
+    let Some(footer_at) = len.checked_sub(FOOTER_TAIL_BYTES as u64) else {
+        return Ok(());
+    };
+    let mut tail = [0u8; FOOTER_TAIL_BYTES];
+    if file
+        .seek(SeekFrom::Start(footer_at))
+        .and_then(|_| file.read_exact(&mut tail))
+        .is_err()
+    {
+        return Ok(()); // the summary reader reports the read error
+    }
+    let Some(start) = footer_summary_start(&tail) else {
+        return Ok(());
+    };
+    if start < MAGIC.len() as u64
+        || start > footer_at
+        || footer_at - start > MAX_RECORD_BYTES as u64
+    {
+        return Err(format!(
+            "the footer puts the summary section at byte {start}, outside the file's {footer_at} \
+             bytes of records (or more than {MAX_RECORD_BYTES} bytes before the footer)"
+        ));
+    }
+    let mut section = vec![0u8; (footer_at - start) as usize];
+    if file
+        .seek(SeekFrom::Start(start))
+        .and_then(|_| file.read_exact(&mut section))
+        .is_err()
+    {
+        return Ok(());
+    }
+    check_summary_section(start, &section)
+}
+
 /// Decompresses one chunk record (`body` as the outer scan yields it) and returns its inner
 /// records, after the CRC of the whole uncompressed chunk was checked.
 pub(crate) fn chunk_records(body: &[u8]) -> Result<Vec<(u8, Vec<u8>)>, McapError> {
+    if let Ok(Record::Chunk { header, data }) = mcap::parse_record(op::CHUNK, body) {
+        if header.compression.is_empty() && !records_tile(&data) {
+            return Err(McapError::UnexpectedEoc);
+        }
+    }
     let mut framed = Vec::with_capacity(9 + body.len());
     framed.push(op::CHUNK);
     framed.extend_from_slice(&(body.len() as u64).to_le_bytes());
@@ -301,7 +480,7 @@ impl Continuity {
 
 /// Decodes an event message and checks it against its MCAP header and channel.
 pub(crate) fn decode_event(file: &str, m: &Msg<'_>) -> Result<Envelope, LogError> {
-    let env: Envelope = codec::decode(m.data).map_err(|e| {
+    let env: Envelope = decode_payload(m.data).map_err(|e| {
         LogError::corrupt(
             file,
             Place::Message {
@@ -525,7 +704,11 @@ impl LogReader {
                     .map_err(io_err(&name, "cannot read the log"))?;
                 tail == MAGIC
             };
-            match read_summary_file(&mut file, len) {
+            let summary = match check_summary_file(&mut file, len) {
+                Ok(()) => read_summary_file(&mut file, len).map_err(|e| e.to_string()),
+                Err(why) => Err(why),
+            };
+            match summary {
                 Ok(Some(summary)) if summary_usable(&summary) => {
                     LogReader::with_summary(name, Source::File(Mutex::new(file)), len, summary)
                 }
@@ -557,7 +740,11 @@ impl LogReader {
             check_magic(&name, &bytes[..bytes.len().min(8)])?;
             let len = bytes.len() as u64;
             let tail_is_magic = bytes.len() >= 16 && bytes.ends_with(MAGIC);
-            match Summary::read(&bytes) {
+            let summary = match check_summary_bytes(&bytes) {
+                Ok(()) => Summary::read(&bytes).map_err(|e| e.to_string()),
+                Err(why) => Err(why),
+            };
+            match summary {
                 Ok(Some(summary)) if summary_usable(&summary) => {
                     LogReader::with_summary(name, Source::Bytes(bytes), len, summary)
                 }
@@ -795,7 +982,17 @@ impl LogReader {
             let (opcode, body) = match lr.next_event() {
                 None => break,
                 Some(Err(e)) => {
-                    stop = Some((pos, e.to_string()));
+                    // The length limit is the file's size: a record longer than what is left
+                    // is a cut-off record, and saying so is clearer than "exceeds limit".
+                    let why = match e {
+                        McapError::RecordTooLarge { opcode, len } => format!(
+                            "the record there (opcode {opcode:#04x}) claims {len} bytes, but the \
+                             file ends {} bytes after its header",
+                            (bytes.len() as u64).saturating_sub(pos + 9)
+                        ),
+                        e => e.to_string(),
+                    };
+                    stop = Some((pos, why));
                     break;
                 }
                 Some(Ok(LinearReadEvent::ReadRequest(n))) => {
@@ -1352,7 +1549,7 @@ fn check_snapshot_follows(file: &str, toc: &Toc, h: &SnapshotHead) -> Result<(),
 /// Decodes a whole snapshot message.
 pub(crate) fn decode_snapshot(file: &str, m: &Msg<'_>) -> Result<Snapshot, LogError> {
     let head = snapshot_head(file, m)?;
-    let snap: Snapshot = codec::decode(m.data).map_err(|e| {
+    let snap: Snapshot = decode_payload(m.data).map_err(|e| {
         LogError::corrupt(file, Place::Seq(head.after_seq), format!("snapshot: {e}"))
     })?;
     if snap.state.last_seq != Some(snap.after_seq) || snap.state.sim_time_ns != snap.sim_time_ns {

@@ -29,8 +29,10 @@ pub const CHUNK_SIZE_BYTES: u64 = 1024 * 1024;
 pub const LIBRARY: &str = "lfd-log";
 /// Message and schema encoding of every channel.
 pub const ENCODING: &str = "bincode";
-/// zstd level (3 is zstd's own default; named so it cannot drift with the library).
-pub const ZSTD_LEVEL: u32 = 3;
+/// zstd level, named so it cannot drift with the library. 1, not zstd's default 3: on our
+/// payloads level 1 compresses 1.9× faster (247 vs 129 MB/s) for 1.3% more bytes, and the
+/// writer thread is the run's bottleneck (BENCHMARKS.md).
+pub const ZSTD_LEVEL: u32 = 1;
 
 /// The source roles, in [`Sources::files`] order; `lfd.run` maps `source.<role>` to the path.
 pub(crate) const ROLES: [&str; 5] = ["scenario", "database", "robot", "skills", "demo_csv"];
@@ -308,6 +310,11 @@ impl<W: Write + Seek + Send + 'static> LogWriter<W> {
             })
             .map_err(werr(&format!("attachment {}", f.path)))?;
         }
+        // Put the header, `lfd.run` and the sources on disk now (no chunk is open, so this
+        // writes no record and changes no byte): a run killed at any later point leaves a log
+        // that names its run and holds its sources, which is all `simulate --resume` needs to
+        // restart it even before its first chunk is complete.
+        mcap.flush().map_err(werr("the log's header and sources"))?;
         let mut channel_ids = [0u16; Channel::ALL.len()];
         for (i, ch) in Channel::ALL.into_iter().enumerate() {
             let schema = mcap

@@ -1,5 +1,6 @@
 //! Criterion benchmarks of the arm dynamics hot paths (DESIGN §10): RNEA, ABA, CRBA, FK plus the
-//! Jacobian, and one integrator step, each per call on the Baxter model with the hand payload.
+//! Jacobian, and one integrator step, each per call on the Baxter model with the hand payload
+//! (and ABA once more through the general any-axis formulas, for the z-axis fast path's gain).
 //! This file only measures; it must not assert behaviour (the tests do).
 
 use std::hint::black_box;
@@ -54,6 +55,11 @@ fn bench(c: &mut Criterion) {
                 black_box(&wrench),
             )
         })
+    });
+    // The same model through the general (any-axis) formulas: what the z-axis fast paths save.
+    let general = m.with_general_axis_formulas();
+    c.bench_function("aba (general axis formulas)", |b| {
+        b.iter(|| general.aba(black_box(&q), black_box(&qd), black_box(&tau)))
     });
     c.bench_function("crba", |b| b.iter(|| m.mass_matrix(black_box(&q))));
     c.bench_function("fk_tip+jacobian", |b| {

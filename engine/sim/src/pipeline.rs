@@ -140,6 +140,8 @@ pub enum RunError<E: std::error::Error + 'static> {
     Stalled(Phase),
     #[error("the run exceeded {0} events without finishing")]
     TooLong(u64),
+    #[error("decide proposed a batch that breaks the batch rules resuming relies on (a bug; reproduce with seed={seed}): {what}")]
+    Batch { seed: u64, what: String },
     #[error("{0}")]
     Sink(E),
 }
@@ -147,8 +149,44 @@ pub enum RunError<E: std::error::Error + 'static> {
 /// An upper bound on the events of one run (every loop is bounded).
 pub const MAX_EVENTS: u64 = 200_000_000;
 
+/// Checks the two rules of a batch that make a run resumable from its log (`simulate
+/// --resume`, `lfd_log::resume`): every event of a batch carries the same sim time, and an
+/// `AttemptStarted` is the last event of its batch. With the recorder's snapshot policy
+/// (a snapshot after every `AttemptStarted` and after the first event of every new second)
+/// they mean that every snapshot sits at a batch boundary the run can go on from: after an
+/// `AttemptStarted` the batch is over, and the first event of a new second opens its batch
+/// (an earlier event of the same batch would have had the same time and been snapshotted
+/// itself), so the state before it ends the previous one. `decide` is the only place a batch
+/// is cut; this check is the guard that a change to it cannot silently break resuming.
+pub fn check_batch(batch: &[Proposed]) -> Result<(), String> {
+    let Some(first) = batch.first() else {
+        return Ok(());
+    };
+    for (i, p) in batch.iter().enumerate() {
+        if p.sim_time_ns != first.sim_time_ns {
+            return Err(format!(
+                "event {i} ({}) of a batch of {} is at {} ns, the batch's first ({}) at {} ns",
+                p.event.name(),
+                batch.len(),
+                p.sim_time_ns,
+                first.event.name(),
+                first.sim_time_ns
+            ));
+        }
+        if matches!(p.event, Event::AttemptStarted(_)) && i + 1 != batch.len() {
+            return Err(format!(
+                "AttemptStarted is event {i} of a batch of {}, not its last",
+                batch.len()
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Runs from `state` until `RunFinished`: decide, number, fold, hand to the sink (with the
-/// State after the event). The sink writes the log; a failing sink stops the run.
+/// State after the event). The sink writes the log; a failing sink stops the run. `state`
+/// must be at a batch boundary: the initial state, or the state after the last event of a
+/// batch (a resumed run starts from one, see [`check_batch`]).
 pub fn run<E, F>(sim: &Sim, state: &mut State, mut sink: F) -> Result<(), RunError<E>>
 where
     E: std::error::Error + 'static,
@@ -159,6 +197,10 @@ where
         if batch.is_empty() {
             return Err(RunError::Stalled(state.phase));
         }
+        check_batch(&batch).map_err(|what| RunError::Batch {
+            seed: state.seed,
+            what,
+        })?;
         for p in batch {
             let env = Envelope {
                 seq: state.next_seq(),

@@ -46,7 +46,8 @@ struct Args {
     /// The first seed (runs use first-seed, first-seed + 1, …).
     #[arg(long, default_value_t = 1)]
     first_seed: u64,
-    /// Comma-separated methods: paper, epsilon_greedy, fixed, signature.
+    /// Comma-separated methods: paper, epsilon_greedy, fixed, signature; `fixed@F` runs the
+    /// fixed method at F newtons instead of the scenario's `fixed_force_n`.
     #[arg(long, default_value = "paper,epsilon_greedy,fixed,signature")]
     methods: String,
     /// Worker threads (default: the machine's parallelism).
@@ -57,6 +58,42 @@ struct Args {
     json: bool,
 }
 
+/// One method of the comparison, with its optional fixed-force override.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct MethodRun {
+    method: Method,
+    fixed_force_n: Option<f64>,
+}
+
+impl MethodRun {
+    fn label(&self) -> String {
+        match self.fixed_force_n {
+            Some(f) => format!("{} ({f} N)", method_name(self.method)),
+            None => method_name(self.method).to_string(),
+        }
+    }
+}
+
+fn parse_method_run(s: &str) -> anyhow::Result<MethodRun> {
+    let s = s.trim();
+    if let Some(force) = s.strip_prefix("fixed@") {
+        let f: f64 = force
+            .parse()
+            .with_context(|| format!("method `{s}`: `{force}` is not a force in newtons"))?;
+        if !(f.is_finite() && f > 0.0) {
+            bail!("method `{s}`: the fixed force must be > 0 N");
+        }
+        return Ok(MethodRun {
+            method: Method::Fixed,
+            fixed_force_n: Some(f),
+        });
+    }
+    Ok(MethodRun {
+        method: parse_method(s)?,
+        fixed_force_n: None,
+    })
+}
+
 fn parse_method(s: &str) -> anyhow::Result<Method> {
     Ok(match s.trim() {
         "paper" => Method::Paper,
@@ -64,7 +101,7 @@ fn parse_method(s: &str) -> anyhow::Result<Method> {
         "fixed" => Method::Fixed,
         "signature" => Method::Signature,
         other => {
-            bail!("unknown method `{other}` (expected paper, epsilon_greedy, fixed or signature)")
+            bail!("unknown method `{other}` (expected paper, epsilon_greedy, fixed, fixed@F or signature)")
         }
     })
 }
@@ -106,9 +143,12 @@ struct Slot {
     damaged: bool,
 }
 
-fn run_one(sources: &Sources, method: Method, seed: u64) -> anyhow::Result<RunOutcome> {
+fn run_one(sources: &Sources, method: MethodRun, seed: u64) -> anyhow::Result<RunOutcome> {
     let mut model = Model::compile(sources, Some(seed))?;
-    model.spec.learning.method = method;
+    model.spec.learning.method = method.method;
+    if let Some(f) = method.fixed_force_n {
+        model.spec.learning.fixed_force_n = f;
+    }
     let sim = Sim::compile(model)?;
     let mut state = State::initial(&sim.model);
     let mut slots: BTreeMap<u32, Slot> = BTreeMap::new();
@@ -214,15 +254,15 @@ fn run(args: Args) -> anyhow::Result<ExitCode> {
         .with_context(|| format!("reading {}", args.scenario.display()))?;
     // Compile once up front so a bad scenario fails before any thread starts.
     Model::compile(&sources, None)?;
-    let methods: Vec<Method> = args
+    let methods: Vec<MethodRun> = args
         .methods
         .split(',')
-        .map(parse_method)
+        .map(parse_method_run)
         .collect::<anyhow::Result<_>>()?;
     if args.seeds == 0 {
         bail!("--seeds must be at least 1");
     }
-    let jobs: Vec<(Method, u64)> = methods
+    let jobs: Vec<(MethodRun, u64)> = methods
         .iter()
         .flat_map(|m| (0..u64::from(args.seeds)).map(move |i| (*m, args.first_seed + i)))
         .collect();
@@ -250,7 +290,7 @@ fn run(args: Args) -> anyhow::Result<ExitCode> {
     let results = results
         .into_inner()
         .map_err(|_| anyhow::anyhow!("a worker thread panicked"))?;
-    let mut by_method: Vec<(Method, Vec<RunOutcome>)> =
+    let mut by_method: Vec<(MethodRun, Vec<RunOutcome>)> =
         methods.iter().map(|m| (*m, Vec::new())).collect();
     for ((method, _), r) in jobs.iter().zip(results) {
         let r =
@@ -258,7 +298,7 @@ fn run(args: Args) -> anyhow::Result<ExitCode> {
         if args.json {
             println!(
                 "{{\"method\":\"{}\",\"seed\":{},\"attempts\":{},\"failed_attempts\":{},\"vegetables\":{},\"peeled\":{},\"damaged\":{},\"attempts_to_first_success\":{},\"first_try_later\":{},\"self_eval_agreement\":{},\"sim_time_s\":{:.3}}}",
-                method_name(*method),
+                method.label(),
                 r.seed,
                 r.attempts,
                 r.failed_attempts,
@@ -291,7 +331,7 @@ fn run(args: Args) -> anyhow::Result<ExitCode> {
         };
         println!(
             "| {} | {} | {} | {} | {} | {} | {} |",
-            method_name(*m),
+            m.label(),
             cell(&col(&|r| r.attempts_to_first_success), n),
             cell(&col(&|r| Some(f64::from(r.failed_attempts))), n),
             cell(&col(&|r| Some(f64::from(r.damaged))), n),

@@ -1,81 +1,205 @@
 //! `simulate [SCENARIO] [-o run.mcap] [--seed N]`: runs the whole pipeline — demonstration,
 //! inference, execution, self-evaluation and learning — into an MCAP log, and prints what
 //! happened. A progress bar on a terminal; silent (but for the summary) when piped.
+//!
+//! `simulate --resume run.mcap` continues a killed run's log from its last complete snapshot,
+//! with the log's own scenario, sources and seed (a SCENARIO or `--seed` given too must match
+//! them), and replaces the log by the finished one, which equals an uninterrupted run's log
+//! byte for byte. A complete log is left untouched (exit 0).
 
 use std::io::IsTerminal as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context as _;
 use clap::Parser;
 use lfd_core::state::Phase;
+use lfd_core::{Envelope, State};
+use lfd_tools::run::ResumeOutcome;
 use lfd_tools::{run, summary};
+
+/// The scenario when none is given.
+const DEFAULT_SCENARIO: &str = "scenarios/cucumber.toml";
+/// The log when `-o` is not given.
+const DEFAULT_OUTPUT: &str = "run.mcap";
+/// How long `--halt-after-seq` waits to be killed before it gives up.
+const HALT_LIMIT_S: u64 = 120;
 
 /// Simulate a scenario and write its event log.
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Args {
-    /// The scenario file.
-    #[arg(default_value = "scenarios/cucumber.toml")]
-    scenario: PathBuf,
-    /// The log to write.
-    #[arg(short, long, default_value = "run.mcap")]
-    output: PathBuf,
-    /// The seed (default: the scenario's).
+    /// The scenario file [default: scenarios/cucumber.toml]. With --resume: optional, and it
+    /// must be the log's own scenario.
+    scenario: Option<PathBuf>,
+    /// The log to write [default: run.mcap].
+    #[arg(short, long, conflicts_with = "resume")]
+    output: Option<PathBuf>,
+    /// The seed (default: the scenario's). With --resume: optional, and it must be the log's.
     #[arg(long)]
     seed: Option<u64>,
+    /// Continue the killed run of this log from its last complete snapshot (with the log's
+    /// own scenario, sources and seed) and replace it by the finished log, which equals an
+    /// uninterrupted run's byte for byte. A complete log is left as it is.
+    #[arg(long, value_name = "LOG")]
+    resume: Option<PathBuf>,
     /// Print nothing but errors.
     #[arg(short, long)]
     quiet: bool,
+    /// Testing only (the crash tests): after recording event N, say so on stderr and wait to
+    /// be killed (at most 120 s, then fail).
+    #[arg(long, hide = true, value_name = "N")]
+    halt_after_seq: Option<u64>,
 }
 
 fn main() -> ExitCode {
     lfd_tools::report("simulate", run_cli(Args::parse()))
 }
 
-#[allow(clippy::disallowed_methods)] // wall-clock time only for the progress bar and the summary
-fn run_cli(args: Args) -> anyhow::Result<ExitCode> {
-    let sources = lfd_log::load_sources(&args.scenario)?;
-    let sim = run::compile(&sources, args.seed)?;
-    let bar = (!args.quiet && std::io::stderr().is_terminal()).then(progress_bar);
-    let started = std::time::Instant::now();
-    let state = run::simulate_to_file(&sim, &args.output, |env, st| {
-        if let Some(bar) = &bar {
-            if env.seq % 4096 == 0 {
+/// After every event: the progress bar, and the test hook `--halt-after-seq`.
+struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    halt_after_seq: Option<u64>,
+}
+
+impl Progress {
+    fn new(args: &Args) -> Progress {
+        Progress {
+            bar: (!args.quiet && std::io::stderr().is_terminal()).then(progress_bar),
+            halt_after_seq: args.halt_after_seq,
+        }
+    }
+
+    fn event(&self, env: &Envelope, st: &State) {
+        if let Some(bar) = &self.bar {
+            if env.seq.is_multiple_of(4096) {
                 bar.set_message(progress_text(st));
                 bar.tick();
             }
         }
-    })
-    .with_context(|| {
-        format!(
-            "simulating {} into {}",
-            args.scenario.display(),
-            args.output.display()
-        )
-    })?;
-    let wall_s = started.elapsed().as_secs_f64();
-    if let Some(bar) = bar {
-        bar.finish_and_clear();
+        if self.halt_after_seq == Some(env.seq) {
+            halt(env.seq);
+        }
     }
+
+    fn done(self) {
+        if let Some(bar) = self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// The crash tests' hook: the event is recorded (what is on disk is what the writer has
+/// flushed so far); wait for the SIGKILL.
+fn halt(seq: u64) {
+    use std::io::Write as _;
+    let mut err = std::io::stderr();
+    let _ = writeln!(
+        err,
+        "simulate: halted after seq {seq}, waiting to be killed"
+    );
+    let _ = err.flush();
+    std::thread::sleep(std::time::Duration::from_secs(HALT_LIMIT_S));
+    let _ = writeln!(
+        err,
+        "simulate: halted for {HALT_LIMIT_S} s and was not killed"
+    );
+    std::process::exit(2);
+}
+
+#[allow(clippy::disallowed_methods)] // wall-clock time only for the progress bar and the summary
+fn run_cli(args: Args) -> anyhow::Result<ExitCode> {
+    if let Some(log) = &args.resume {
+        return resume(&args, log);
+    }
+    let scenario = args
+        .scenario
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_SCENARIO));
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(DEFAULT_OUTPUT));
+    let sources = lfd_log::load_sources(&scenario)?;
+    let sim = run::compile(&sources, args.seed)?;
+    let progress = Progress::new(&args);
+    let started = std::time::Instant::now();
+    let state = run::simulate_to_file(&sim, &output, |env, st| progress.event(env, st))
+        .with_context(|| {
+            format!(
+                "simulating {} into {}",
+                scenario.display(),
+                output.display()
+            )
+        })?;
+    let wall_s = started.elapsed().as_secs_f64();
+    progress.done();
     if !args.quiet {
         print!("{}", summary::full(&sim.model, &state));
-        let bytes = std::fs::metadata(&args.output)
-            .map(|m| m.len())
-            .unwrap_or(0);
-        let sim_s = summary::secs(state.sim_time_ns);
-        println!(
-            "log: {} — {} events, {:.1} MiB, {:.1} s simulated in {:.2} s ({:.0}× real time)",
-            args.output.display(),
-            state.next_seq(),
-            bytes as f64 / (1024.0 * 1024.0),
-            sim_s,
-            wall_s,
-            sim_s / wall_s.max(1e-9)
-        );
+        print_log_line(&output, &state, wall_s);
     }
     // A run that ends without learning the task is a result, not an error: exit 0.
     Ok(ExitCode::SUCCESS)
+}
+
+#[allow(clippy::disallowed_methods)] // wall-clock time only for the summary
+fn resume(args: &Args, log: &Path) -> anyhow::Result<ExitCode> {
+    let progress = Progress::new(args);
+    let started = std::time::Instant::now();
+    let outcome = run::resume_file(log, args.scenario.as_deref(), args.seed, |env, st| {
+        progress.event(env, st)
+    })
+    .with_context(|| format!("resuming {}", log.display()))?;
+    let wall_s = started.elapsed().as_secs_f64();
+    progress.done();
+    match outcome {
+        ResumeOutcome::Complete { events } => {
+            if !args.quiet {
+                println!(
+                    "{} is complete ({events} events, its run finished): nothing to resume, the file is unchanged",
+                    log.display()
+                );
+            }
+        }
+        ResumeOutcome::Resumed {
+            resumed,
+            sim,
+            state,
+        } => {
+            if !args.quiet {
+                print!("{}", summary::full(&sim.model, &state));
+                let killed = resumed
+                    .killed_last_seq
+                    .map_or("held no complete chunk".to_string(), |s| {
+                        format!("held the events through seq {s}")
+                    });
+                println!(
+                    "resumed {} {}: the killed run's log was {killed}; {} events copied, {} re-simulated events equal to the killed run's, {} new",
+                    log.display(),
+                    resumed.start,
+                    resumed.copied_events,
+                    resumed.checked_events,
+                    resumed.events - resumed.copied_events - resumed.checked_events
+                );
+                print_log_line(log, &state, wall_s);
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_log_line(output: &Path, state: &State, wall_s: f64) {
+    let bytes = std::fs::metadata(output).map(|m| m.len()).unwrap_or(0);
+    let sim_s = summary::secs(state.sim_time_ns);
+    println!(
+        "log: {} — {} events, {:.1} MiB, {:.1} s simulated in {:.2} s ({:.0}× real time)",
+        output.display(),
+        state.next_seq(),
+        bytes as f64 / (1024.0 * 1024.0),
+        sim_s,
+        wall_s,
+        sim_s / wall_s.max(1e-9)
+    );
 }
 
 fn progress_bar() -> indicatif::ProgressBar {

@@ -1,1 +1,495 @@
-//! Bad input through the binaries: every case of the README's bad-input table gets its error and exit code 2.
+//! Bad input through the binaries: every case of the README's bad-input table gets its error
+//! and exit code (2, or 1 for a marker the log does not have: DESIGN §5), the message names
+//! the file and the place, it is printed once, and nothing panics. Each case edits one thing
+//! of a real file (a scenario, the object database, the recorded demonstration, the shared
+//! default-scenario log) in a folder of its own laid out like the repository, and runs the
+//! binary there with the paths a user would type, so the messages read as a user sees them.
+//! With `LFD_BAD_INPUT_TABLE=FILE` the test also writes the README's table (bad input → error
+//! printed → exit code) from the actual outputs.
+
+use super::*;
+
+/// One bad input and what the binary must say about it.
+struct Case {
+    /// The README's first column.
+    what: &'static str,
+    /// The command as a user types it (in the case's folder).
+    tool: &'static str,
+    args: Vec<String>,
+    code: i32,
+    /// Substrings of stderr; the first must appear exactly once (the error printed once).
+    says: Vec<String>,
+}
+
+/// A folder laid out like the repository (`scenarios/` with the real sources) for one case.
+fn layout(case: &str) -> PathBuf {
+    let dir = tmp(&format!("bad-{case}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    let from = repo().join("scenarios");
+    let to = dir.join("scenarios");
+    for rel in [
+        "cucumber.toml",
+        "cucumber_recorded.toml",
+        "pick_place.toml",
+        "objects.toml",
+        "robots/baxter_right_arm.urdf",
+        "skills/skills.csv",
+        "demos/cucumber_mocap_60hz.csv",
+    ] {
+        let dst = to.join(rel);
+        std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
+        std::fs::copy(from.join(rel), &dst).unwrap();
+    }
+    dir
+}
+
+/// Replaces the first `from` by `to` in `dir/rel`; returns the 1-based line of the edit.
+fn edit(dir: &Path, rel: &str, from: &str, to: &str) -> usize {
+    let path = dir.join(rel);
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "{rel} has no `{from}`");
+    let new = text.replacen(from, to, 1);
+    std::fs::write(&path, &new).unwrap();
+    let at = new.find(to).unwrap();
+    new[..at].matches('\n').count() + 1
+}
+
+fn run_in(dir: &Path, tool: &str, args: &[String]) -> Output {
+    let exe = match tool {
+        "simulate" => env!("CARGO_BIN_EXE_simulate"),
+        "replay" => env!("CARGO_BIN_EXE_replay"),
+        other => panic!("no binary {other}"),
+    };
+    Command::new(exe)
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run the binary")
+}
+
+fn strings(v: &[&str]) -> Vec<String> {
+    v.iter().map(|s| s.to_string()).collect()
+}
+
+fn simulate_case(what: &'static str, scenario: &str, says: Vec<String>) -> Case {
+    Case {
+        what,
+        tool: "simulate",
+        args: strings(&[&format!("scenarios/{scenario}"), "-o", "out.mcap"]),
+        code: 2,
+        says,
+    }
+}
+
+/// The scenario cases: each in its own folder.
+fn scenario_cases() -> Vec<(PathBuf, Case)> {
+    let mut v = Vec::new();
+    let d = layout("missing-field");
+    edit(&d, "scenarios/cucumber.toml", "seed = 1\n", "");
+    let c = simulate_case(
+        "scenario: missing field (`seed` removed)",
+        "cucumber.toml",
+        strings(&["simulate: scenarios/cucumber.toml:1: missing field `seed`"]),
+    );
+    v.push((d, c));
+
+    let d = layout("wrong-type");
+    let l = edit(
+        &d,
+        "scenarios/cucumber.toml",
+        "seed = 1\n",
+        "seed = \"one\"\n",
+    );
+    let c = simulate_case(
+        "scenario: wrong type (`seed = \"one\"`)",
+        "cucumber.toml",
+        vec![format!(
+            "simulate: scenarios/cucumber.toml:{l}: seed: invalid type: string \"one\", expected u64"
+        )],
+    );
+    v.push((d, c));
+
+    let d = layout("negative-stiffness");
+    let l = edit(
+        &d,
+        "scenarios/objects.toml",
+        "youngs_modulus_pa = 2.5e6",
+        "youngs_modulus_pa = -2.5e6",
+    );
+    let c = simulate_case(
+        "scenario: negative stiffness (cucumber `youngs_modulus_pa = -2.5e6` in objects.toml)",
+        "cucumber.toml",
+        vec![format!(
+            "objects.toml:{l}: classes.cucumber.youngs_modulus_pa: must be > 0, got -2500000"
+        )],
+    );
+    v.push((d, c));
+
+    let d = layout("unknown-class");
+    let l = edit(
+        &d,
+        "scenarios/cucumber.toml",
+        "class = \"cucumber\"",
+        "class = \"cucumbr\"",
+    );
+    let c = simulate_case(
+        "scenario: unknown object class (`class = \"cucumbr\"`)",
+        "cucumber.toml",
+        vec![format!(
+            "scenarios/cucumber.toml:{l}: objects[1].class: unknown object class `cucumbr` (the \
+             database has: apple, bowl, "
+        )],
+    );
+    v.push((d, c));
+
+    let d = layout("radius-zero");
+    let l = edit(
+        &d,
+        "scenarios/objects.toml",
+        "radius_m = 0.022",
+        "radius_m = 0.0",
+    );
+    let c = simulate_case(
+        "scenario: impossible geometry: radius ≤ 0 (cucumber `radius_m = 0.0`)",
+        "cucumber.toml",
+        vec![format!(
+            "objects.toml:{l}: classes.cucumber.radius_m: a capsule needs radius_m > 0 and \
+             length_m > 0"
+        )],
+    );
+    v.push((d, c));
+
+    let d = layout("sunk-into-board");
+    let l = edit(
+        &d,
+        "scenarios/cucumber.toml",
+        "position_m = [0.70, -0.40, -0.128]",
+        "position_m = [0.70, -0.40, -0.145]",
+    );
+    let c = simulate_case(
+        "scenario: impossible geometry: a vegetable sunk into the board (cucumber at z = -0.145 m)",
+        "cucumber.toml",
+        vec![format!(
+            "scenarios/cucumber.toml:{l}: objects[1].position_m: `cucumber` sinks into the \
+             cutting board `cutting_board`: its bottom is at z = -0.167 m, the board top at \
+             z = -0.150 m (a resting object's centroid is the board top plus its radius)"
+        )],
+    );
+    v.push((d, c));
+
+    let d = layout("off-the-table");
+    let l = edit(
+        &d,
+        "scenarios/cucumber.toml",
+        "position_m = [0.70, -0.40, -0.128]",
+        "position_m = [0.70, -0.20, 0.0]",
+    );
+    let c = simulate_case(
+        "scenario: impossible geometry: a demo object off the table (cucumber at `[0.70, -0.20, 0.0]`, beside the board, in the air)",
+        "cucumber.toml",
+        vec![format!(
+            "scenarios/cucumber.toml:{l}: objects[1].position_m: `cucumber` is off the table: \
+             demo.steps[0] works on it"
+        )],
+    );
+    v.push((d, c));
+    v
+}
+
+/// Drops column `name` from the header and every row of a CSV file.
+fn drop_column(path: &Path, name: &str) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut col = None;
+    let mut out = String::new();
+    for l in text.lines() {
+        if !l.starts_with('#') {
+            let fields: Vec<&str> = l.split(',').collect();
+            let c = *col.get_or_insert_with(|| fields.iter().position(|f| *f == name).unwrap());
+            let kept: Vec<&str> = fields
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| *i != c)
+                .map(|(_, f)| *f)
+                .collect();
+            out.push_str(&kept.join(","));
+        } else {
+            out.push_str(l);
+        }
+        out.push('\n');
+    }
+    std::fs::write(path, out).unwrap();
+}
+
+/// The header's line and the first two data rows of the recorded demonstration.
+fn csv_rows(path: &Path) -> (usize, String, String) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let header = text.lines().position(|l| l.starts_with("t_s,")).unwrap();
+    let row = |k| text.lines().nth(header + k).unwrap().to_string();
+    (header + 1, row(1), row(2))
+}
+
+fn csv_cases() -> Vec<(PathBuf, Case)> {
+    const CSV: &str = "scenarios/demos/cucumber_mocap_60hz.csv";
+    let mut v = Vec::new();
+    let d = layout("csv-missing-column");
+    drop_column(&d.join(CSV), "obj.cucumber.z");
+    let (header, _, _) = csv_rows(&d.join(CSV));
+    v.push((
+        d,
+        simulate_case(
+            "demo CSV: missing column (`obj.cucumber.z` removed)",
+            "cucumber_recorded.toml",
+            vec![format!(
+                "demos/cucumber_mocap_60hz.csv:{header}: column `obj.cucumber.z` is missing: the \
+                 scenario declares object `cucumber`"
+            )],
+        ),
+    ));
+
+    let d = layout("csv-nan");
+    let (header, first, _) = csv_rows(&d.join(CSV));
+    let mut f: Vec<&str> = first.split(',').collect();
+    f[4] = "NaN";
+    edit(&d, CSV, &first, &f.join(","));
+    v.push((
+        d,
+        simulate_case(
+            "demo CSV: NaN (`HandRight_x` of the first row)",
+            "cucumber_recorded.toml",
+            vec![format!(
+                "demos/cucumber_mocap_60hz.csv:{}: column `HandRight_x`: `NaN` is not a finite \
+                 number",
+                header + 1
+            )],
+        ),
+    ));
+
+    let d = layout("csv-time-back");
+    let (header, _, second) = csv_rows(&d.join(CSV));
+    let mut f: Vec<&str> = second.split(',').collect();
+    f[0] = "0.00000";
+    edit(&d, CSV, &second, &f.join(","));
+    v.push((
+        d,
+        simulate_case(
+            "demo CSV: time going back (the second row's `t_s` = the first's)",
+            "cucumber_recorded.toml",
+            vec![format!(
+                "demos/cucumber_mocap_60hz.csv:{}: column `t_s`: time 0 s is not after the \
+                 previous row's 0 s (times must increase)",
+                header + 2
+            )],
+        ),
+    ));
+    v
+}
+
+/// A folder with a copy of the shared default log, edited by `f`.
+fn log_case(case: &str, f: impl FnOnce(&mut Vec<u8>)) -> PathBuf {
+    let dir = tmp(&format!("bad-{case}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bytes = std::fs::read(default_log()).unwrap();
+    f(&mut bytes);
+    std::fs::write(dir.join("run.mcap"), bytes).unwrap();
+    dir
+}
+
+fn replay_case(what: &'static str, args: &[&str], code: i32, says: Vec<String>) -> Case {
+    Case {
+        what,
+        tool: "replay",
+        args: strings(args),
+        code,
+        says,
+    }
+}
+
+fn log_cases() -> Vec<(PathBuf, Case)> {
+    let mut v = Vec::new();
+    let d = log_case("log-truncated", |b| {
+        let n = b.len() / 2;
+        b.truncate(n);
+    });
+    v.push((
+        d,
+        replay_case(
+            "log: truncated (the second half cut off) — replays what it recovered",
+            &["run.mcap"],
+            0,
+            strings(&["replay: run.mcap: log truncated after seq "]),
+        ),
+    ));
+
+    let d = log_case("log-flipped", |b| {
+        let at = b.len() / 4;
+        b[at] ^= 0x10;
+    });
+    v.push((
+        d,
+        replay_case(
+            "log: a flipped byte in a chunk (`replay --verify`)",
+            &["run.mcap", "--verify"],
+            2,
+            strings(&["replay: run.mcap: chunk at byte ", "Chunk CRC failed"]),
+        ),
+    ));
+
+    let d = log_case("log-summary-flipped", |b| {
+        let at = b.len() - 300;
+        b[at] ^= 0x10;
+    });
+    v.push((
+        d,
+        replay_case(
+            "log: a flipped byte in the summary",
+            &["run.mcap"],
+            2,
+            strings(&["replay: run.mcap: summary section: "]),
+        ),
+    ));
+
+    let d = log_case("log-schema", |b| {
+        // `lfd.run` holds `schema_version` as a string: make it another version.
+        let key = b"schema_version";
+        let at = b.windows(key.len()).position(|w| w == key).unwrap() + key.len();
+        let n = u32::from_le_bytes(b[at..at + 4].try_into().unwrap()) as usize;
+        let value = (lfd_core::SCHEMA_VERSION + 8).to_string();
+        assert_eq!(value.len(), n, "the edit keeps the record's length");
+        b[at + 4..at + 4 + n].copy_from_slice(value.as_bytes());
+    });
+    v.push((
+        d,
+        replay_case(
+            "log: wrong schema version (`lfd.run` says another `schema_version`)",
+            &["run.mcap"],
+            2,
+            vec![format!(
+                "replay: run.mcap: log schema version {}, this build reads {}",
+                lfd_core::SCHEMA_VERSION + 8,
+                lfd_core::SCHEMA_VERSION
+            )],
+        ),
+    ));
+
+    let dir = tmp("bad-not-mcap");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("run.mcap"), b"t_s,HandRight_x\n0.0,0.4\n").unwrap();
+    v.push((
+        dir,
+        replay_case(
+            "log: not MCAP at all (a CSV named run.mcap)",
+            &["run.mcap"],
+            2,
+            strings(&["replay: run.mcap: not an MCAP file (bad magic)"]),
+        ),
+    ));
+    v
+}
+
+fn cli_cases() -> Vec<(PathBuf, Case)> {
+    let dir = log_case("cli", |_| {});
+    let mut v = Vec::new();
+    let mut add = |what, args: &[&str], code, says| {
+        v.push((dir.clone(), replay_case(what, args, code, says)));
+    };
+    add(
+        "CLI: unknown marker (`--until frame 3`)",
+        &["run.mcap", "--until", "frame", "3"],
+        2,
+        strings(&["replay: --until: unknown marker `frame`: expected one of PIK N, segment N, skill N, attempt N, t SECONDS, seq N, end"]),
+    );
+    add(
+        "CLI: PIK 0 (`--until PIK 0`)",
+        &["run.mcap", "--until", "PIK", "0"],
+        2,
+        strings(&["replay: --until: marker `PIK 0`: counts start at 1"]),
+    );
+    add(
+        "CLI: a marker past the end (`--until PIK 9`)",
+        &["run.mcap", "--until", "PIK", "9"],
+        1,
+        strings(&["replay: no PIK 9 in run.mcap: the log has "]),
+    );
+    add(
+        "CLI: a marker past the end (`--until seq 99999999`)",
+        &["run.mcap", "--until", "seq", "99999999"],
+        1,
+        strings(&["replay: no seq 99999999 in run.mcap: the log ends at seq "]),
+    );
+    v
+}
+
+/// A table cell: the text on one line, pipes escaped.
+fn cell(s: &str) -> String {
+    s.trim().replace('|', "\\|").replace('\n', "<br>")
+}
+
+#[test]
+fn every_bad_input_gets_its_error_once_and_its_exit_code() {
+    let mut all = scenario_cases();
+    all.extend(csv_cases());
+    all.extend(log_cases());
+    all.extend(cli_cases());
+    let mut rows = Vec::new();
+    let mut failures = Vec::new();
+    for (dir, case) in &all {
+        let o = run_in(dir, case.tool, &case.args);
+        let (_, stderr) = text(&o);
+        let code = o.status.code();
+        let mut problems = Vec::new();
+        if code != Some(case.code) {
+            problems.push(format!("exit code {code:?}, expected {}", case.code));
+        }
+        for s in &case.says {
+            if !stderr.contains(s.as_str()) {
+                problems.push(format!("stderr lacks `{s}`"));
+            }
+        }
+        // Printed once: the message without the tool's prefix (a wrapper that repeats its
+        // source prints it again without the prefix).
+        let first = case.says[0]
+            .strip_prefix(&format!("{}: ", case.tool))
+            .unwrap_or(&case.says[0]);
+        let times = stderr.matches(first).count();
+        if times > 1 {
+            problems.push(format!("`{first}` printed {times} times"));
+        }
+        if stderr.contains("panicked") || stderr.contains("RUST_BACKTRACE") {
+            problems.push("a panic".into());
+        }
+        if !problems.is_empty() {
+            failures.push(format!(
+                "{}: {}\n  {} {}\n  stderr: {stderr}",
+                case.what,
+                problems.join("; "),
+                case.tool,
+                case.args.join(" ")
+            ));
+        }
+        rows.push(format!(
+            "| {} | `{} {}` | {} | {} |",
+            cell(case.what),
+            case.tool,
+            case.args.join(" "),
+            cell(&stderr),
+            code.map_or("signal".to_string(), |c| c.to_string())
+        ));
+    }
+    if let Ok(path) = std::env::var("LFD_BAD_INPUT_TABLE") {
+        let mut table = String::from(
+            "| bad input | command | error printed (stderr) | exit code |\n| --- | --- | --- | --- |\n",
+        );
+        for r in &rows {
+            table.push_str(r);
+            table.push('\n');
+        }
+        std::fs::write(&path, table).unwrap();
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        all.len(),
+        failures.join("\n")
+    );
+}

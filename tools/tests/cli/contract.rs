@@ -92,3 +92,32 @@ fn not_an_mcap_file_exits_2() {
     assert_eq!(o.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("not an MCAP file"), "{stderr}");
 }
+
+#[test]
+fn a_missing_database_names_the_scenario_field_and_path_once() {
+    let dir = tmp("missing-db");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = std::fs::read_to_string(repo().join("scenarios/cucumber.toml")).unwrap();
+    let bad = scenario.replace("database = \"objects.toml\"", "database = \"nowhere.toml\"");
+    let path = dir.join("cucumber.toml");
+    std::fs::write(&path, bad).unwrap();
+    let o = bin(
+        "simulate",
+        &[
+            path.to_str().unwrap(),
+            "-o",
+            dir.join("x.mcap").to_str().unwrap(),
+        ],
+    );
+    let (_, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("database = \"nowhere.toml\""), "{stderr}");
+    assert!(stderr.contains("nowhere.toml: "), "{stderr}");
+    assert_eq!(
+        stderr.lines().count(),
+        1,
+        "one error, printed once: {stderr}"
+    );
+    let os_error = "(os error";
+    assert_eq!(stderr.matches(os_error).count(), 1, "{stderr}");
+}

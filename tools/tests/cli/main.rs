@@ -28,6 +28,8 @@ pub fn bin(name: &str, args: &[&str]) -> Output {
         "replay" => env!("CARGO_BIN_EXE_replay"),
         "robot" => env!("CARGO_BIN_EXE_robot"),
         "seeds" => env!("CARGO_BIN_EXE_seeds"),
+        "analyze" => env!("CARGO_BIN_EXE_analyze"),
+        "export" => env!("CARGO_BIN_EXE_export"),
         other => panic!("no binary named {other} in lfd-tools"),
     };
     Command::new(exe)

@@ -24,7 +24,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::locate::Seg::{self, Index, Key};
-use super::objects::ObjectKind;
+use super::objects::{BoardGeometry, ObjectKind, REST_TOLERANCE_M};
 use super::{ScenarioError, SceneObject};
 use crate::types::{Skill, Vec3};
 
@@ -137,6 +137,46 @@ pub struct SyntheticDemo {
     #[serde(default)]
     pub initial_states: BTreeMap<String, String>,
     pub steps: Vec<DemoStep>,
+}
+
+/// An object a demonstration step works on must rest where the demonstrator can reach it: on
+/// the cutting board's top face or on the table the board stands on (a tool held from the
+/// start and the fixtures excepted). The error names the object's position in the scenario.
+fn off_the_table(
+    file: &str,
+    text: &str,
+    step: usize,
+    o: &SceneObject,
+    board: &BoardGeometry<'_>,
+    holding: Option<&str>,
+) -> Result<(), ScenarioError> {
+    if o.class.kind == ObjectKind::Fixture || holding == Some(o.name.as_str()) {
+        return Ok(());
+    }
+    let bottom = o.position_m[2] - o.class.half_height_m();
+    let on_board =
+        board.is_over(o.position_m) && (bottom - board.top_z_m).abs() <= REST_TOLERANCE_M;
+    let on_table =
+        !board.is_over(o.position_m) && (bottom - board.table_z_m).abs() <= REST_TOLERANCE_M;
+    if on_board || on_table {
+        return Ok(());
+    }
+    Err(ScenarioError::invalid(
+        file,
+        text,
+        &[Key("objects"), Index(o.id as usize), Key("position_m")],
+        format!(
+            "`{}` is off the table: demo.steps[{step}] works on it, but its bottom is at z = \
+             {bottom:.3} m, neither on the cutting board `{}` (top at z = {:.3} m, {} × {} m \
+             around its centre) nor on the table it stands on (z = {:.3} m)",
+            o.name,
+            board.object.name,
+            board.top_z_m,
+            board.size_xy_m[0],
+            board.size_xy_m[1],
+            board.table_z_m
+        ),
+    ))
 }
 
 /// Longest step (s): every loop of the demonstrator is bounded.
@@ -326,6 +366,9 @@ impl DemoSpec {
                     held = None;
                 }
                 DemoAction::Pause => {}
+            }
+            if let (Some(o), Some(board)) = (object, BoardGeometry::of(objects)) {
+                off_the_table(file, text, i, o, &board, s.holding.as_deref())?;
             }
             for (id, st) in &step.sets_state {
                 let Some(o) = find(id) else {

@@ -242,14 +242,21 @@ impl ScenarioError {
 
     /// A TOML syntax or type error from the `toml` crate.
     pub fn from_toml(file: &str, text: &str, err: &toml::de::Error) -> Self {
-        let line = err
-            .span()
+        let span = err.span();
+        let line = span
+            .clone()
             .map(|s| locate::line_at(text, s.start))
             .unwrap_or(0);
+        let message = err.message().trim_end();
+        // Name the field the value belongs to, as every other scenario error does.
+        let message = match span.and_then(|s| locate::path_at(text, s)) {
+            Some(field) => format!("{field}: {message}"),
+            None => message.to_string(),
+        };
         ScenarioError::Syntax {
             file: file.to_string(),
             line,
-            message: err.message().trim_end().to_string(),
+            message,
         }
     }
 }
@@ -372,6 +379,7 @@ impl Model {
             ));
         }
         let objects = resolve_objects(&spec, &database, sf)?;
+        objects::validate_scene(&sf.path, &sf.text, &objects)?;
         let task_object = validate_task(&spec, &objects, sf)?;
         validate_execution(&spec, sf)?;
         validate_learning(&spec, &database, sf)?;

@@ -1,11 +1,16 @@
 //! The object database (`scenarios/objects.toml`, paper §III-A): per class the shape,
 //! dimensions, mass, stiffness, toughness, friction, possible states and detection features.
 //! This module owns the schema and its validation; the values live in the TOML file, where
-//! every value that is not published is marked as an estimate with its reasoning.
+//! every value that is not published is marked as an estimate with its reasoning. It also
+//! owns the scene's geometric plausibility against the database ([`validate_scene`]): what
+//! cannot physically be set up is refused before anything is simulated.
 
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
+
+use super::locate::Seg::{Index, Key};
+use super::{ScenarioError, SceneObject};
 
 /// What an object is for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -176,4 +181,120 @@ impl ObjectDatabase {
         }
         Ok(())
     }
+}
+
+/// How far (m) an object's bottom may sit from the surface it rests on: rounding in
+/// hand-written positions, not a physical gap.
+pub const REST_TOLERANCE_M: f64 = 0.01;
+
+/// The cutting board of a scene (the first fixture that is a box, as the world takes it) and
+/// the table it stands on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoardGeometry<'a> {
+    pub object: &'a SceneObject,
+    /// Footprint (x, y) in the board's own frame.
+    pub size_xy_m: [f64; 2],
+    /// Its top face: the work surface.
+    pub top_z_m: f64,
+    /// Its bottom face: the table top.
+    pub table_z_m: f64,
+}
+
+impl BoardGeometry<'_> {
+    /// Whether a point's (x, y) is over the board's footprint (in the board's yawed frame).
+    pub fn is_over(&self, p_m: crate::types::Vec3) -> bool {
+        let c = self.object.position_m;
+        let (s, co) = (
+            libm::sin(self.object.yaw_rad),
+            libm::cos(self.object.yaw_rad),
+        );
+        let (dx, dy) = (p_m[0] - c[0], p_m[1] - c[1]);
+        let (u, v) = (co * dx + s * dy, -s * dx + co * dy);
+        u.abs() <= 0.5 * self.size_xy_m[0] && v.abs() <= 0.5 * self.size_xy_m[1]
+    }
+
+    /// The scene's board, if it has one.
+    pub fn of(objects: &[SceneObject]) -> Option<BoardGeometry<'_>> {
+        objects
+            .iter()
+            .find_map(|o| match (o.class.kind, o.class.shape, o.class.size_m) {
+                (ObjectKind::Fixture, Shape::Box, Some(s)) => Some(BoardGeometry {
+                    object: o,
+                    size_xy_m: [s[0], s[1]],
+                    top_z_m: o.position_m[2] + 0.5 * s[2],
+                    table_z_m: o.position_m[2] - 0.5 * s[2],
+                }),
+                _ => None,
+            })
+    }
+}
+
+impl ObjectClass {
+    /// Half the vertical extent of the class as placed (capsules lie down, cylinders stand).
+    pub fn half_height_m(&self) -> f64 {
+        match self.shape {
+            Shape::Capsule | Shape::Sphere => self.radius_m,
+            Shape::Cylinder => 0.5 * self.length_m,
+            Shape::Box => self.size_m.map_or(0.0, |s| 0.5 * s[2]),
+        }
+    }
+
+    /// The footprint on a surface, (long side, short side) in metres.
+    pub fn footprint_m(&self) -> (f64, f64) {
+        match self.shape {
+            Shape::Capsule => (self.length_m.max(2.0 * self.radius_m), 2.0 * self.radius_m),
+            Shape::Sphere | Shape::Cylinder => (2.0 * self.radius_m, 2.0 * self.radius_m),
+            Shape::Box => self
+                .size_m
+                .map_or((0.0, 0.0), |s| (s[0].max(s[1]), s[0].min(s[1]))),
+        }
+    }
+}
+
+/// Checks that the scene can be set up at all: with a cutting board in the scene, no produce
+/// lying on the board is bigger than it, and no object is under the table the board stands on. `file` and
+/// `text` are the scenario's, so an error names the object's line.
+pub fn validate_scene(
+    file: &str,
+    text: &str,
+    objects: &[SceneObject],
+) -> Result<(), ScenarioError> {
+    let Some(board) = BoardGeometry::of(objects) else {
+        return Ok(());
+    };
+    for (i, o) in objects.iter().enumerate() {
+        if std::ptr::eq(o, board.object) {
+            continue;
+        }
+        // Produce may overhang the board (a daikon is longer than it): what cannot be is a
+        // body inside the board.
+        let bottom = o.position_m[2] - o.class.half_height_m();
+        let over_board = o.class.kind == ObjectKind::Produce && board.is_over(o.position_m);
+        if over_board && bottom < board.top_z_m - REST_TOLERANCE_M {
+            return Err(ScenarioError::invalid(
+                file,
+                text,
+                &[Key("objects"), Index(i), Key("position_m")],
+                format!(
+                    "`{}` sinks into the cutting board `{}`: its bottom is at z = {bottom:.3} m, \
+                     the board top at z = {:.3} m (a resting object's centroid is the board top \
+                     plus its radius)",
+                    o.name, board.object.name, board.top_z_m
+                ),
+            ));
+        }
+        if o.class.kind != ObjectKind::Fixture && bottom < board.table_z_m - REST_TOLERANCE_M {
+            return Err(ScenarioError::invalid(
+                file,
+                text,
+                &[Key("objects"), Index(i), Key("position_m")],
+                format!(
+                    "`{}` is under the table: its bottom is at z = {bottom:.3} m, the table top \
+                     (where the cutting board `{}` stands) at z = {:.3} m",
+                    o.name, board.object.name, board.table_z_m
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -223,9 +223,73 @@ pub(crate) struct JointGeom {
     pub origin_pos: Vector3<f64>,
     /// Unit rotation axis, in the joint (= child body) frame.
     pub axis: Vector3<f64>,
+    /// The axis is exactly +z (every Baxter joint, and most URDFs): the hot paths then use the
+    /// specialised formulas (rotation about z, `S·f = f_z`), which skip the multiplications by
+    /// the axis' zero components; any other axis takes the general formulas.
+    pub axis_z: bool,
 }
 
 impl JointGeom {
+    /// Geometry of a joint with `origin` in its parent and unit `axis`.
+    pub(crate) fn new(origin: Isometry3<f64>, axis: Vector3<f64>) -> JointGeom {
+        JointGeom {
+            origin,
+            origin_rot_t: origin
+                .rotation
+                .to_rotation_matrix()
+                .into_inner()
+                .transpose(),
+            origin_pos: origin.translation.vector,
+            axis,
+            axis_z: axis == Vector3::z(),
+        }
+    }
+
+    /// `S·f` for a revolute joint's motion subspace `S = [axis; 0]`: `axis·v` (exactly `v.z`
+    /// on a z axis: the general dot product adds two exact zeros to it).
+    #[inline(always)]
+    pub fn axis_dot(&self, v: &Vector3<f64>) -> f64 {
+        if self.axis_z {
+            v.z
+        } else {
+            self.axis.dot(v)
+        }
+    }
+
+    /// The joint axis expressed in the root frame, given the body's orientation `rot` in the root
+    /// frame (the third column of the rotation matrix on a z axis).
+    #[inline(always)]
+    pub fn axis_in(&self, rot: &UnitQuaternion<f64>) -> Vector3<f64> {
+        if self.axis_z {
+            let (w, x, y, z) = (rot.w, rot.i, rot.j, rot.k);
+            Vector3::new(
+                2.0 * (x * z + w * y),
+                2.0 * (y * z - w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            )
+        } else {
+            rot.transform_vector(&self.axis)
+        }
+    }
+
+    /// `rot · Rot(axis, q)` as quaternions (half-angle libm sin/cos); on a z axis the product
+    /// with `(cos q/2, 0, 0, sin q/2)` written out (8 multiplications instead of 16).
+    #[inline(always)]
+    pub fn rotate_by_joint(&self, rot: &UnitQuaternion<f64>, q: f64) -> UnitQuaternion<f64> {
+        if self.axis_z {
+            let (s, c) = libm::sincos(0.5 * q);
+            let (w, x, y, z) = (rot.w, rot.i, rot.j, rot.k);
+            UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
+                w * c - z * s,
+                x * c + y * s,
+                y * c - x * s,
+                z * c + w * s,
+            ))
+        } else {
+            rot * self.joint_quaternion(q)
+        }
+    }
+
     /// The rotation matrix of the joint at angle `q`: `Rot(axis, q)` (Rodrigues, libm sin/cos).
     #[inline]
     pub fn joint_rotation(&self, q: f64) -> Matrix3<f64> {
@@ -247,12 +311,34 @@ impl JointGeom {
 
     /// The Plücker transform from the parent body frame to this joint's body frame at angle `q`:
     /// `E = Rot(axis, q)ᵀ R_oᵀ`, `r = p_o`.
+    /// On a z axis `Rot(z, q)ᵀ` only mixes the first two rows of `R_oᵀ` (12 multiplications
+    /// instead of Rodrigues plus a 3×3 product; the general formula's `c + (1 − c)` on the
+    /// diagonal, which can round to 1 − 2⁻⁵³, is exactly 1 here).
     #[inline]
     pub fn xform(&self, q: f64) -> Xform {
-        let rj = self.joint_rotation(q);
-        Xform {
-            e: rj.tr_mul(&self.origin_rot_t),
-            r: self.origin_pos,
+        if self.axis_z {
+            let (s, c) = libm::sincos(q);
+            let o = &self.origin_rot_t;
+            Xform {
+                e: Matrix3::new(
+                    c * o[(0, 0)] + s * o[(1, 0)],
+                    c * o[(0, 1)] + s * o[(1, 1)],
+                    c * o[(0, 2)] + s * o[(1, 2)],
+                    c * o[(1, 0)] - s * o[(0, 0)],
+                    c * o[(1, 1)] - s * o[(0, 1)],
+                    c * o[(1, 2)] - s * o[(0, 2)],
+                    o[(2, 0)],
+                    o[(2, 1)],
+                    o[(2, 2)],
+                ),
+                r: self.origin_pos,
+            }
+        } else {
+            let rj = self.joint_rotation(q);
+            Xform {
+                e: rj.tr_mul(&self.origin_rot_t),
+                r: self.origin_pos,
+            }
         }
     }
 
@@ -645,12 +731,7 @@ impl ArmModel {
             tip,
         };
 
-        let mut joints = [JointGeom {
-            origin: Isometry3::identity(),
-            origin_rot_t: Matrix3::identity(),
-            origin_pos: Vector3::zeros(),
-            axis: Vector3::z(),
-        }; DOF];
+        let mut joints = [JointGeom::new(Isometry3::identity(), Vector3::z()); DOF];
         let mut params = [JointParams {
             lower: 0.0,
             upper: 0.0,
@@ -689,16 +770,7 @@ impl ArmModel {
                 });
             }
             let joint_origin = acc * origin;
-            joints[b] = JointGeom {
-                origin: joint_origin,
-                origin_rot_t: joint_origin
-                    .rotation
-                    .to_rotation_matrix()
-                    .into_inner()
-                    .transpose(),
-                origin_pos: joint_origin.translation.vector,
-                axis: axis / norm,
-            };
+            joints[b] = JointGeom::new(joint_origin, axis / norm);
             let lim = &joint.limit;
             let damping = joint.dynamics.as_ref().map_or(0.0, |d| d.damping);
             let positive_or_inf = |x: f64| if x > 0.0 { x } else { f64::INFINITY };
@@ -907,6 +979,13 @@ impl ArmModel {
         self.joints[i].axis
     }
 
+    /// Joint `i`'s axis in the root frame for body `i`'s orientation `rot` in the root frame
+    /// (from [`ArmModel::fk_all`]); the z-axis fast path reads the rotation's third column.
+    #[inline]
+    pub fn joint_axis_in_root(&self, i: usize, rot: &UnitQuaternion<f64>) -> Vector3<f64> {
+        self.joints[i].axis_in(rot)
+    }
+
     /// Joint `i`'s origin (joint frame at q = 0) in the parent body frame (the root for i = 0),
     /// fixed joints composed in.
     pub fn joint_origin(&self, i: usize) -> Isometry3<f64> {
@@ -921,6 +1000,17 @@ impl ArmModel {
     /// Gravity in the root frame (m/s²).
     pub fn gravity_vector(&self) -> Vector3<f64> {
         self.gravity
+    }
+
+    /// The same arm with every joint taking the general (any-axis) formulas: for tests that the
+    /// z-axis fast paths agree with them, and for benchmarks of the general path.
+    #[doc(hidden)]
+    pub fn with_general_axis_formulas(&self) -> ArmModel {
+        let mut out = self.clone();
+        for j in &mut out.joints {
+            j.axis_z = false;
+        }
+        out
     }
 
     /// The Plücker transforms parent body → body `i` at `q` (root → body 0 for `i = 0`).

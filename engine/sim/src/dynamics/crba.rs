@@ -14,21 +14,28 @@ impl ArmModel {
         // Composite inertias, each in its own body frame.
         let mut ic = self.bodies;
         for i in (1..DOF).rev() {
-            let rot = x[i].rotation_of_b_in_a();
-            let up = ic[i].to_parent(&rot, &x[i].r);
+            let up = ic[i].in_parent_of(&x[i]);
             ic[i - 1] = ic[i - 1].add(&up);
         }
         let mut m = Matrix7::zeros();
         for i in 0..DOF {
-            let axis = &self.joints[i].axis;
-            let s = Motion::new(*axis, nalgebra::Vector3::zeros());
-            let mut f: Force = ic[i].mul_motion(&s);
-            m[(i, i)] = axis.dot(&f.ang);
+            let joint = &self.joints[i];
+            // F = I·S: on a z axis [I_o column 2; −h × z] = [I_o e₃; (−h_y, h_x, 0)].
+            let mut f: Force = if joint.axis_z {
+                let ic_i = &ic[i];
+                Force::new(
+                    ic_i.i_o.column(2).into_owned(),
+                    nalgebra::Vector3::new(-ic_i.h.y, ic_i.h.x, 0.0),
+                )
+            } else {
+                ic[i].mul_motion(&Motion::new(joint.axis, nalgebra::Vector3::zeros()))
+            };
+            m[(i, i)] = joint.axis_dot(&f.ang);
             let mut j = i;
             while j > 0 {
                 f = x[j].transpose_apply_force(&f);
                 j -= 1;
-                let mij = self.joints[j].axis.dot(&f.ang);
+                let mij = self.joints[j].axis_dot(&f.ang);
                 m[(i, j)] = mij;
                 m[(j, i)] = mij;
             }

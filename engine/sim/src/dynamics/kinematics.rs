@@ -20,7 +20,7 @@ impl ArmModel {
         for (i, pose) in out.iter_mut().enumerate() {
             let j = &self.joints[i];
             let mut p = parent * j.origin;
-            p.rotation *= j.joint_quaternion(q[i]);
+            p.rotation = j.rotate_by_joint(&p.rotation, q[i]);
             *pose = p;
             parent = p;
         }
@@ -35,12 +35,32 @@ impl ArmModel {
     /// The geometric Jacobian at `point_in_tip` (m, tip-link frame): `[v; ω] = J q̇`, linear rows
     /// first, in the root frame.
     pub fn jacobian(&self, q: &[f64; DOF], point_in_tip: &Vector3<f64>) -> Jacobian {
+        self.tip_and_jacobian(q, point_in_tip).1
+    }
+
+    /// [`ArmModel::fk_tip`] and [`ArmModel::jacobian`] from one forward-kinematics pass (the
+    /// same numbers, bit for bit, as the two calls).
+    pub fn tip_and_jacobian(
+        &self,
+        q: &[f64; DOF],
+        point_in_tip: &Vector3<f64>,
+    ) -> (Isometry3<f64>, Jacobian) {
         let poses = self.fk_all(q);
         let tip = poses[DOF - 1] * self.tip_offset;
+        (tip, self.jacobian_from_poses(&poses, &tip, point_in_tip))
+    }
+
+    /// The Jacobian from the body poses of [`ArmModel::fk_all`] and the tip pose.
+    fn jacobian_from_poses(
+        &self,
+        poses: &[Isometry3<f64>; DOF],
+        tip: &Isometry3<f64>,
+        point_in_tip: &Vector3<f64>,
+    ) -> Jacobian {
         let p = tip.transform_point(&(*point_in_tip).into()).coords;
         let mut jac = Jacobian::zeros();
         for (i, pose) in poses.iter().enumerate() {
-            let z = pose.rotation.transform_vector(&self.joints[i].axis);
+            let z = self.joints[i].axis_in(&pose.rotation);
             let lin = z.cross(&(p - pose.translation.vector));
             jac[(0, i)] = lin.x;
             jac[(1, i)] = lin.y;

@@ -9,7 +9,7 @@
 //! `RNEA(q, q̇, q̈, w) = RNEA(q, q̇, q̈) − Jᵀ(p)·[f; n]` for a force f at point p plus moment n.
 
 use super::chain::{ArmModel, DOF};
-use super::spatial::{ExternalWrench, Force, Motion, Xform};
+use super::spatial::{ExternalWrench, Force, Motion};
 
 /// The shared recursion; `wrench` in the root frame.
 #[inline]
@@ -24,31 +24,46 @@ fn rnea_impl(
     let mut f = [Force::ZERO; DOF];
     let mut v = Motion::ZERO;
     let mut a = Motion::new(nalgebra::Vector3::zeros(), -model.gravity);
-    let mut root_to_body = Xform::identity();
+    // The tip wrench, carried body by body into the tip's frame (cheaper than composing the
+    // transforms root → tip: two 3×3 products and a cross product per joint instead of a 3×3
+    // product and more).
+    let mut fe = wrench.map(|w| w.to_spatial());
     for i in 0..DOF {
-        let axis = &model.joints[i].axis;
-        let s = Motion::new(*axis, nalgebra::Vector3::zeros());
-        let vj = Motion::new(axis * qd[i], nalgebra::Vector3::zeros());
-        v = x[i].apply_motion(&v).add(&vj);
-        a = x[i]
-            .apply_motion(&a)
-            .add_scaled(&s, qdd[i])
-            .add(&v.cross_motion(&vj));
+        let j = &model.joints[i];
+        if j.axis_z {
+            // S = [z; 0]: vj = [0 0 q̇; 0] and v × vj = [ω_y q̇, −ω_x q̇, 0; v_y q̇, −v_x q̇, 0].
+            v = x[i].apply_motion(&v);
+            v.ang.z += qd[i];
+            a = x[i].apply_motion(&a);
+            a.ang.z += qdd[i];
+            a.ang.x += v.ang.y * qd[i];
+            a.ang.y += -v.ang.x * qd[i];
+            a.lin.x += v.lin.y * qd[i];
+            a.lin.y += -v.lin.x * qd[i];
+        } else {
+            let axis = &j.axis;
+            let s = Motion::new(*axis, nalgebra::Vector3::zeros());
+            let vj = Motion::new(axis * qd[i], nalgebra::Vector3::zeros());
+            v = x[i].apply_motion(&v).add(&vj);
+            a = x[i]
+                .apply_motion(&a)
+                .add_scaled(&s, qdd[i])
+                .add(&v.cross_motion(&vj));
+        }
         let body = &model.bodies[i];
         f[i] = body
             .mul_motion(&a)
             .add(&v.cross_force(&body.mul_motion(&v)));
-        if wrench.is_some() {
-            root_to_body = x[i].compose(&root_to_body);
+        if let Some(f) = fe.as_mut() {
+            *f = x[i].apply_force(f);
         }
     }
-    if let Some(w) = wrench {
-        let fe = root_to_body.apply_force(&w.to_spatial());
+    if let Some(fe) = fe {
         f[DOF - 1] = f[DOF - 1].sub(&fe);
     }
     let mut tau = [0.0; DOF];
     for i in (0..DOF).rev() {
-        tau[i] = model.joints[i].axis.dot(&f[i].ang);
+        tau[i] = model.joints[i].axis_dot(&f[i].ang);
         if i > 0 {
             let up = x[i].transpose_apply_force(&f[i]);
             f[i - 1] = f[i - 1].add(&up);

@@ -194,8 +194,8 @@ impl Xform {
     #[inline]
     pub fn apply_motion(&self, m: &Motion) -> Motion {
         Motion {
-            ang: self.e * m.ang,
-            lin: self.e * (m.lin - self.r.cross(&m.ang)),
+            ang: mv(&self.e, &m.ang),
+            lin: mv(&self.e, &(m.lin - self.r.cross(&m.ang))),
         }
     }
 
@@ -203,18 +203,18 @@ impl Xform {
     #[inline]
     pub fn apply_force(&self, f: &Force) -> Force {
         Force {
-            ang: self.e * (f.ang - self.r.cross(&f.lin)),
-            lin: self.e * f.lin,
+            ang: mv(&self.e, &(f.ang - self.r.cross(&f.lin))),
+            lin: mv(&self.e, &f.lin),
         }
     }
 
     /// `ᴬX_B m = (ᴮX_A)⁻¹ m`: a motion in B coordinates re-expressed in A.
     #[inline]
     pub fn inv_apply_motion(&self, m: &Motion) -> Motion {
-        let ang = self.e.tr_mul(&m.ang);
+        let ang = mtv(&self.e, &m.ang);
         Motion {
             ang,
-            lin: self.e.tr_mul(&m.lin) + self.r.cross(&ang),
+            lin: mtv(&self.e, &m.lin) + self.r.cross(&ang),
         }
     }
 
@@ -222,9 +222,9 @@ impl Xform {
     /// force to its parent).
     #[inline]
     pub fn transpose_apply_force(&self, f: &Force) -> Force {
-        let lin = self.e.tr_mul(&f.lin);
+        let lin = mtv(&self.e, &f.lin);
         Force {
-            ang: self.e.tr_mul(&f.ang) + self.r.cross(&lin),
+            ang: mtv(&self.e, &f.ang) + self.r.cross(&lin),
             lin,
         }
     }
@@ -233,8 +233,8 @@ impl Xform {
     #[inline]
     pub fn compose(&self, a_to_b: &Xform) -> Xform {
         Xform {
-            e: self.e * a_to_b.e,
-            r: a_to_b.r + a_to_b.e.tr_mul(&self.r),
+            e: mm(&self.e, &a_to_b.e),
+            r: a_to_b.r + mtv(&a_to_b.e, &self.r),
         }
     }
 
@@ -255,6 +255,82 @@ impl Xform {
         x.fixed_view_mut::<3, 3>(3, 3).copy_from(&self.e);
         x
     }
+}
+
+/// `A·v` written out (nalgebra's generic small-matrix kernels loop over columns with axpy
+/// calls; the explicit form is what the hot paths need, with the same left-to-right sums).
+#[inline(always)]
+fn mv(a: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        a[(0, 0)] * v.x + a[(0, 1)] * v.y + a[(0, 2)] * v.z,
+        a[(1, 0)] * v.x + a[(1, 1)] * v.y + a[(1, 2)] * v.z,
+        a[(2, 0)] * v.x + a[(2, 1)] * v.y + a[(2, 2)] * v.z,
+    )
+}
+
+/// `Aᵀ·v` written out.
+#[inline(always)]
+fn mtv(a: &Matrix3<f64>, v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        a[(0, 0)] * v.x + a[(1, 0)] * v.y + a[(2, 0)] * v.z,
+        a[(0, 1)] * v.x + a[(1, 1)] * v.y + a[(2, 1)] * v.z,
+        a[(0, 2)] * v.x + a[(1, 2)] * v.y + a[(2, 2)] * v.z,
+    )
+}
+
+/// `A·B` written out (column j of the product is `A·B_j`).
+#[inline(always)]
+fn mm(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    let col = |j: usize| mv(a, &Vector3::new(b[(0, j)], b[(1, j)], b[(2, j)]));
+    Matrix3::from_columns(&[col(0), col(1), col(2)])
+}
+
+/// `Aᵀ·B` written out.
+#[inline(always)]
+fn mtm(a: &Matrix3<f64>, b: &Matrix3<f64>) -> Matrix3<f64> {
+    let col = |j: usize| mtv(a, &Vector3::new(b[(0, j)], b[(1, j)], b[(2, j)]));
+    Matrix3::from_columns(&[col(0), col(1), col(2)])
+}
+
+/// `Eᵀ·M·E` for a symmetric `M`: the upper triangle is computed and mirrored, so the result is
+/// exactly symmetric (and costs 6 dot products instead of 9 for the second product).
+#[inline(always)]
+fn congruence_sym(m: &Matrix3<f64>, e: &Matrix3<f64>) -> Matrix3<f64> {
+    let t = mm(m, e);
+    // (Eᵀ T)_ij = (column i of E) · (column j of T).
+    let d =
+        |i: usize, j: usize| e[(0, i)] * t[(0, j)] + e[(1, i)] * t[(1, j)] + e[(2, i)] * t[(2, j)];
+    let (a00, a01, a02, a11, a12, a22) = (d(0, 0), d(0, 1), d(0, 2), d(1, 1), d(1, 2), d(2, 2));
+    Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22)
+}
+
+/// `[r]×·M`: column j is `r × M_j` (18 multiplications, no full 3×3 product).
+#[inline(always)]
+fn skew_mul(r: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    let col = |j: usize| {
+        let (x, y, z) = (m[(0, j)], m[(1, j)], m[(2, j)]);
+        Vector3::new(r.y * z - r.z * y, r.z * x - r.x * z, r.x * y - r.y * x)
+    };
+    Matrix3::from_columns(&[col(0), col(1), col(2)])
+}
+
+/// `M·[r]×`: columns `r_z M₁ − r_y M₂`, `r_x M₂ − r_z M₀`, `r_y M₀ − r_x M₁`.
+#[inline(always)]
+fn mul_skew(m: &Matrix3<f64>, r: &Vector3<f64>) -> Matrix3<f64> {
+    let c = |j: usize| Vector3::new(m[(0, j)], m[(1, j)], m[(2, j)]);
+    let (m0, m1, m2) = (c(0), c(1), c(2));
+    Matrix3::from_columns(&[
+        m1 * r.z - m2 * r.y,
+        m2 * r.x - m0 * r.z,
+        m0 * r.y - m1 * r.x,
+    ])
+}
+
+/// The symmetric matrix whose upper triangle is `f(i, j)`.
+#[inline(always)]
+fn sym_from(f: impl Fn(usize, usize) -> f64) -> Matrix3<f64> {
+    let (a00, a01, a02, a11, a12, a22) = (f(0, 0), f(0, 1), f(0, 2), f(1, 1), f(1, 2), f(2, 2));
+    Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22)
 }
 
 /// The spatial inertia of a rigid body in some frame: mass, first moment `h = m·c` and rotational
@@ -319,7 +395,7 @@ impl SpatialInertia {
     #[inline]
     pub fn mul_motion(&self, m: &Motion) -> Force {
         Force {
-            ang: self.i_o * m.ang + self.h.cross(&m.lin),
+            ang: mv(&self.i_o, &m.ang) + self.h.cross(&m.lin),
             lin: m.lin * self.mass - self.h.cross(&m.ang),
         }
     }
@@ -327,17 +403,41 @@ impl SpatialInertia {
     /// The same body described in the parent frame A, given this frame B's pose in A:
     /// orientation `rot` (`R_AB`) and origin `pos`. Equals `ᴮX_Aᵀ I ᴮX_A`.
     pub fn to_parent(&self, rot: &Matrix3<f64>, pos: &Vector3<f64>) -> SpatialInertia {
-        let i_rot = rot * self.i_o * rot.transpose();
-        let h_rot = rot * self.h;
-        let p = pos;
+        self.moved_to_parent(&rot.transpose(), &(rot * self.h), pos)
+    }
+
+    /// [`SpatialInertia::to_parent`] for the body frame B of `x = ᴮX_A` (`E = R_ABᵀ`, `r` the
+    /// origin of B in A): the CRBA's hot path, without transposing `E` twice.
+    #[inline]
+    pub fn in_parent_of(&self, x: &Xform) -> SpatialInertia {
+        self.moved_to_parent(&x.e, &mtv(&x.e, &self.h), &x.r)
+    }
+
+    /// The shared body: `e = R_ABᵀ`, `h_rot = R_AB·h`, `p` B's origin in A. The result's `I_o`
+    /// is exactly symmetric (upper triangle computed, mirrored).
+    #[inline(always)]
+    fn moved_to_parent(
+        &self,
+        e: &Matrix3<f64>,
+        h_rot: &Vector3<f64>,
+        p: &Vector3<f64>,
+    ) -> SpatialInertia {
+        let i_rot = congruence_sym(&self.i_o, e);
+        let m = self.mass;
         // I_new = I_rot + (2 h·p + m|p|²)·1 − (h pᵀ + p hᵀ + m p pᵀ), with h already rotated.
-        let hp = h_rot * p.transpose();
-        let shift = Matrix3::identity() * (2.0 * h_rot.dot(p) + self.mass * p.dot(p))
-            - (hp + hp.transpose() + (p * p.transpose()) * self.mass);
+        let diag = 2.0 * h_rot.dot(p) + m * p.dot(p);
+        let i_o = sym_from(|i, j| {
+            let off = h_rot[i] * p[j] + p[i] * h_rot[j] + m * p[i] * p[j];
+            if i == j {
+                i_rot[(i, j)] + (diag - off)
+            } else {
+                i_rot[(i, j)] - off
+            }
+        });
         SpatialInertia {
-            mass: self.mass,
-            h: h_rot + p * self.mass,
-            i_o: i_rot + shift,
+            mass: m,
+            h: h_rot + p * m,
+            i_o,
         }
     }
 
@@ -373,8 +473,8 @@ impl ArticulatedInertia {
     #[inline]
     pub fn mul_motion(&self, m: &Motion) -> Force {
         Force {
-            ang: self.a * m.ang + self.b * m.lin,
-            lin: self.b.tr_mul(&m.ang) + self.c * m.lin,
+            ang: mv(&self.a, &m.ang) + mv(&self.b, &m.lin),
+            lin: mtv(&self.b, &m.ang) + mv(&self.c, &m.lin),
         }
     }
 
@@ -392,10 +492,11 @@ impl ArticulatedInertia {
     pub fn sub_outer(&self, u: &Force, inv_d: f64) -> ArticulatedInertia {
         let ua = u.ang * inv_d;
         let ul = u.lin * inv_d;
+        // The symmetric blocks stay exactly symmetric: upper triangle, mirrored.
         ArticulatedInertia {
-            a: self.a - ua * u.ang.transpose(),
+            a: sym_from(|i, j| self.a[(i, j)] - ua[i] * u.ang[j]),
             b: self.b - ua * u.lin.transpose(),
-            c: self.c - ul * u.lin.transpose(),
+            c: sym_from(|i, j| self.c[(i, j)] - ul[i] * u.lin[j]),
         }
     }
 
@@ -414,16 +515,17 @@ impl ArticulatedInertia {
     pub fn to_parent(&self, x: &Xform) -> ArticulatedInertia {
         // Rotate the blocks into A's axes: a1 = Eᵀ a E, etc.
         let e = &x.e;
-        let a1 = e.tr_mul(&(self.a * e));
-        let b1 = e.tr_mul(&(self.b * e));
-        let c1 = e.tr_mul(&(self.c * e));
+        let a1 = congruence_sym(&self.a, e);
+        let b1 = mtm(e, &mm(&self.b, e));
+        let c1 = congruence_sym(&self.c, e);
         // Shift the reference point by r: with T = [1 0; −[r]× 1],
-        // Tᵀ [a1 b1; b1ᵀ c1] T = [a1 − b1 rx − (b1 rx)ᵀ − rx c1 rx, b1 + rx c1; ·, c1].
-        let rx = x.r.cross_matrix();
-        let b1rx = b1 * rx;
-        let rxc1 = rx * c1;
+        // Tᵀ [a1 b1; b1ᵀ c1] T = [a1 − b1 rx − (b1 rx)ᵀ − rx c1 rx, b1 + rx c1; ·, c1]
+        // (the skew products written out; `a` kept exactly symmetric).
+        let b1rx = mul_skew(&b1, &x.r);
+        let rxc1 = skew_mul(&x.r, &c1);
+        let rxc1rx = mul_skew(&rxc1, &x.r);
         ArticulatedInertia {
-            a: a1 - b1rx - b1rx.transpose() - rxc1 * rx,
+            a: sym_from(|i, j| a1[(i, j)] - (b1rx[(i, j)] + b1rx[(j, i)]) - rxc1rx[(i, j)]),
             b: b1 + rxc1,
             c: c1,
         }

@@ -259,16 +259,18 @@ pub fn decide_execution(model: &Model, wm: &WorldModel, state: &State, out: &mut
 
     // 4. A skill runs: end it, or one tick.
     if let Some(skill) = state.exec.skill.as_ref() {
-        if let Some(outcome) = skills::goal(model, wm, state) {
-            out.push(at(Event::SkillEnded(SkillEnded {
-                skill_index: skill.skill_index,
-                outcome,
-                ticks: state.exec.skill_ticks,
-            })));
-            return;
-        }
-        let Some(cmd) = skills::command(model, wm, state) else {
-            return finish(out, "a skill runs without its policy step".into());
+        // One controller context per tick serves the goal check and the command.
+        let cmd = match skills::goal_or_command(model, wm, state) {
+            Some(skills::SkillTick::Ended(outcome)) => {
+                out.push(at(Event::SkillEnded(SkillEnded {
+                    skill_index: skill.skill_index,
+                    outcome,
+                    ticks: state.exec.skill_ticks,
+                })));
+                return;
+            }
+            Some(skills::SkillTick::Command(cmd)) => cmd,
+            None => return finish(out, "a skill runs without its policy step".into()),
         };
         let facts = world::tick(wm, model, state, &cmd.tau_nm, cmd.hand_closed);
         let t = now + TICK_NS;

@@ -59,7 +59,9 @@ use lfd_core::types::{FailureReason, Joints, ObjectId, Skill, Vec3, DOF, NS_PER_
 use lfd_core::{Model, State};
 
 use crate::world::sensors::payload_wrench_at_rest;
-use crate::world::{hold_torque, tool_in_world, tool_jacobian, WorldModel, DT_S, FINGER_MAX_RAD};
+use crate::world::{
+    hold_torque, tool_in_world, tool_pose_and_jacobian, WorldModel, DT_S, FINGER_MAX_RAD,
+};
 use control::{
     cartesian_stiffness_torque, clamp_norm, dls_step, force_torque, joint_tracking_torque, lowpass,
     orientation_error, point_velocity,
@@ -377,7 +379,7 @@ pub fn start(
             let params = wm.arm(held).joint_params();
             let lower: Joints = core::array::from_fn(|i| params[i].lower + JOINT_LIMIT_MARGIN_RAD);
             let upper: Joints = core::array::from_fn(|i| params[i].upper - JOINT_LIMIT_MARGIN_RAD);
-            let fk = |q: &Joints| (tool_in_world(wm, held, q), tool_jacobian(wm, held, q));
+            let fk = |q: &Joints| tool_pose_and_jacobian(wm, held, q);
             let (q, _) = control::ik_solve(
                 &fk,
                 &home,
@@ -442,12 +444,33 @@ pub fn sense(
     prev_payload_velocity: Option<Vector3<f64>>,
 ) -> Sensed {
     let held = state.robot.grasped;
-    let hand = wm.arm(held).fk_tip(&state.robot.q);
+    let com = wm.payload(held).com_in_hand_m;
+    let (hand, jac) = wm.arm(held).tip_and_jacobian(&state.robot.q, &com);
+    sense_at(
+        wm,
+        state,
+        n,
+        prev_payload_velocity,
+        &hand,
+        &point_velocity(&jac, &state.robot.qd),
+    )
+}
+
+/// [`sense`] from the hand pose and the payload velocity ([`payload_velocity`]) at the state's
+/// q, q̇, which the controller computes once per tick.
+fn sense_at(
+    wm: &WorldModel,
+    state: &State,
+    n: &Vector3<f64>,
+    prev_payload_velocity: Option<Vector3<f64>>,
+    hand: &nalgebra::Isometry3<f64>,
+    payload_velocity_now: &Vector3<f64>,
+) -> Sensed {
+    let held = state.robot.grasped;
     let payload = wm.payload(held);
-    let (tare_f, _) = payload_wrench_at_rest(payload, &hand);
-    let accel = prev_payload_velocity.map_or(Vector3::zeros(), |v0| {
-        (payload_velocity(wm, state) - v0) / DT_S
-    });
+    let (tare_f, _) = payload_wrench_at_rest(payload, hand);
+    let accel =
+        prev_payload_velocity.map_or(Vector3::zeros(), |v0| (payload_velocity_now - v0) / DT_S);
     let f_s = Vector3::from(state.robot.wrench_force_n) - tare_f
         + hand.rotation.inverse() * (accel * payload.mass_kg);
     let force_w = hand.rotation * f_s;
@@ -890,9 +913,13 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
     let q = state.robot.q;
     let qd = state.robot.qd;
     let prev = state.exec.last_command.as_ref();
-    let tool = tool_in_world(wm, held, &q);
+    let (tool, jac) = tool_pose_and_jacobian(wm, held, &q);
     let p = tool.translation.vector;
-    let jac = tool_jacobian(wm, held, &q);
+    // The hand pose and the F/T payload's velocity at (q, q̇), once per tick (sensing and the
+    // command's `payload_velocity_m_per_s` use the same numbers).
+    let com = wm.payload(held).com_in_hand_m;
+    let (hand_now, jac_com) = wm.arm(held).tip_and_jacobian(&q, &com);
+    let payload_v = point_velocity(&jac_com, &qd);
     let ph = phase_now(ctx, &tool);
     let (law, waypoint) = law(ctx, &tool, &ph);
 
@@ -904,11 +931,13 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
         (None, Law::Descend { normal, .. } | Law::Contact { normal, .. }) => normal,
         (None, Law::Reach { .. } | Law::Joint { .. }) => Vector3::z(),
     };
-    let sensed = sense(
+    let sensed = sense_at(
         wm,
         state,
         &n_sense,
         prev.map(|c| Vector3::from(c.payload_velocity_m_per_s)),
+        &hand_now,
+        &payload_v,
     );
     let was_contact = prev.is_some_and(|c| c.sensed_contact);
     let contact = if was_contact {
@@ -1007,8 +1036,7 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
 
     // One DLS step on the joint set-point.
     let qd_prev = prev.map_or(q, |c| c.desired_q);
-    let tool_d = tool_in_world(wm, held, &qd_prev);
-    let jac_d = tool_jacobian(wm, held, &qd_prev);
+    let (tool_d, jac_d) = tool_pose_and_jacobian(wm, held, &qd_prev);
     let pos_err = x_next - tool_d.translation.vector;
     let rot_err = orientation_error(&orient, &tool_d.rotation) * ORIENT_RATE_PER_TICK;
     let e6 = Vector6::new(
@@ -1135,7 +1163,7 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
         measured_tangential_force_n: sensed.tangential_n,
         sensed_contact: contact,
         sensed_engaged: engaged,
-        payload_velocity_m_per_s: payload_velocity(wm, state).into(),
+        payload_velocity_m_per_s: payload_v.into(),
         sliding,
         steady: ctx.started.skill == Skill::MoveWithContact
             && ctx.t_s >= FORCE_RAMP_S
@@ -1151,14 +1179,35 @@ pub fn goal(model: &Model, wm: &WorldModel, state: &State) -> Option<SkillOutcom
     goal_in(&ctx)
 }
 
+/// One tick of the running skill: [`goal`] and, when the skill goes on, [`command`], from one
+/// context (calling the two builds the context, and the stroke plan in it, twice per tick).
+/// The same outcome and command, bit for bit, as `goal` then `command`; None when no skill runs.
+// Returned once per tick and matched at once: boxing the command would allocate every tick.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+pub enum SkillTick {
+    /// The goal condition holds (or the skill failed): the skill ends now.
+    Ended(SkillOutcome),
+    /// The skill goes on with this command.
+    Command(SkillCommanded),
+}
+
+/// See [`SkillTick`].
+pub fn goal_or_command(model: &Model, wm: &WorldModel, state: &State) -> Option<SkillTick> {
+    let ctx = context(model, wm, state)?;
+    Some(match goal_in(&ctx) {
+        Some(outcome) => SkillTick::Ended(outcome),
+        None => SkillTick::Command(command_in(&ctx)),
+    })
+}
+
 fn reached(
     ctx: &Ctx<'_>,
     goal: &Vector3<f64>,
     orient: &UnitQuaternion<f64>,
     last: &SkillCommanded,
 ) -> bool {
-    let tool = tool_in_world(ctx.wm, ctx.held, &ctx.state.robot.q);
-    let jac = tool_jacobian(ctx.wm, ctx.held, &ctx.state.robot.q);
+    let (tool, jac) = tool_pose_and_jacobian(ctx.wm, ctx.held, &ctx.state.robot.q);
     let v = point_velocity(&jac, &ctx.state.robot.qd);
     (goal - tool.translation.vector).norm() < REACH_TOL_M
         && (goal - Vector3::from(last.desired_tool_in_world_m)).norm() < 0.2 * REACH_TOL_M

@@ -72,7 +72,7 @@ pub fn body_velocity(
     let mut v = Vector3::zeros();
     let mut w = Vector3::zeros();
     for i in 0..DOF {
-        let z = poses[i].rotation * arm.joint_axis(i);
+        let z = arm.joint_axis_in_root(i, &poses[i].rotation);
         v += z.cross(&(p - poses[i].translation.vector)) * qd[i];
         w += z * qd[i];
     }

@@ -183,10 +183,12 @@ pub fn scene(
     seed: u64,
 ) -> Result<Scene, String> {
     let arm = ArmModel::from_urdf(urdf_text, TIP_LINK).map_err(|e| e.to_string())?;
-    // A first compile only to read the database (positions are checked by the world, not here).
+    // A first compile only to read the database. The board goes 0.2 m under the probe's
+    // centroid, below the bottom of every class, so the scene checks of the compile pass for
+    // any produce before its real radius is known.
     let probe = Model::compile(
         &sources(
-            scenario_text(class, [0.6, -0.4, 0.1], 0.02, 0.01, &q, seed),
+            scenario_text(class, [0.6, -0.4, 0.1], 0.2, 0.01, &q, seed),
             db_text,
             urdf_text,
         ),

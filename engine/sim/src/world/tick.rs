@@ -83,6 +83,18 @@ pub fn tool_jacobian(wm: &WorldModel, held: Option<ObjectId>, q: &Joints) -> Too
         .jacobian(q, &wm.held_geometry(held).tip_in_hand_m)
 }
 
+/// [`tool_in_world`] and [`tool_jacobian`] from one forward-kinematics pass (bit-identical to
+/// the two calls; the controller needs both every tick).
+pub fn tool_pose_and_jacobian(
+    wm: &WorldModel,
+    held: Option<ObjectId>,
+    q: &Joints,
+) -> (Isometry3<f64>, ToolJacobian) {
+    let tip = wm.held_geometry(held).tip_in_hand_m;
+    let (hand, jac) = wm.arm(held).tip_and_jacobian(q, &tip);
+    (hand * Translation3::from(tip), jac)
+}
+
 /// The tool point's velocity after the last tick (world, m/s), from the hand's twist in `state`.
 pub fn tool_velocity(wm: &WorldModel, state: &State) -> Vector3<f64> {
     let r = &state.robot;

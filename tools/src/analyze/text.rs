@@ -1,0 +1,278 @@
+//! The human views of an [`Analysis`]: the attempt table with the per-vegetable summary, and
+//! the zoom into one attempt (`--attempt N`). Pure formatting: every number is one the
+//! analysis already holds.
+
+use std::fmt::Write as _;
+
+use super::{Analysis, AttemptRow, ForceTrace};
+
+fn opt_f(v: Option<f64>, prec: usize) -> String {
+    v.map_or("-".to_string(), |x| format!("{x:.prec$}"))
+}
+
+fn pct(x: f64) -> String {
+    format!("{:.0}%", 100.0 * x)
+}
+
+fn q_text(r: &AttemptRow) -> String {
+    match (r.q_before, r.q_after) {
+        (Some(a), Some(b)) => format!("{a:+.3} → {b:+.3}"),
+        _ => "-".to_string(),
+    }
+}
+
+/// The header line: which log, which run, where it ends.
+pub fn header(a: &Analysis) -> String {
+    format!(
+        "analyze {}: scenario `{}`, seed {}, method {}, {} events\n{}\n",
+        a.log,
+        a.scenario,
+        a.seed,
+        a.method,
+        a.events,
+        a.end_line()
+    )
+}
+
+/// The attempt table and the per-vegetable summary.
+pub fn table(a: &Analysis) -> String {
+    let mut out = header(a);
+    if !a.policy.is_empty() {
+        let _ = writeln!(out, "policy: {}", a.policy.join(" → "));
+    }
+    if a.attempts.is_empty() {
+        let _ = writeln!(out, "attempts: none in this log");
+        return out;
+    }
+    let _ = writeln!(
+        out,
+        "attempts: {} (normal force = F/T-sensed, over the stroke's steady ticks in contact)",
+        a.attempts.len()
+    );
+    let _ = writeln!(
+        out,
+        "  {:>3}  {:<10} {:>2} {:>3} {:>7}  {:>6} {:>6} {:>6}  {:>7} {:>6} {:>7}  {:<10} {:<17} {:>6}  Q before → after",
+        "#",
+        "vegetable",
+        "cl",
+        "act",
+        "target",
+        "F mean",
+        "F min",
+        "F max",
+        "engaged",
+        "losses",
+        "peeled",
+        "outcome",
+        "reason",
+        "reward",
+    );
+    for r in &a.attempts {
+        let _ = writeln!(
+            out,
+            "  {:>3}  {:<10} {:>2} {:>3} {:>5.2} N  {:>6.3} {:>6.3} {:>6.3}  {:>7} {:>6} {:>7}  {:<10} {:<17} {:>6}  {}",
+            r.attempt,
+            r.vegetable,
+            r.cluster,
+            r.action,
+            r.target_force_n,
+            r.normal_force.mean_n,
+            r.normal_force.min_n,
+            r.normal_force.max_n,
+            pct(r.engaged_fraction),
+            r.contact_losses,
+            r.peeled_fraction_gained
+                .map_or("-".to_string(), |p| format!("{:.1}%", 100.0 * p)),
+            r.outcome,
+            r.reason.as_deref().unwrap_or("-"),
+            r.reward.map_or("-".to_string(), |x| format!("{x:+.1}")),
+            q_text(r)
+        );
+    }
+    let _ = writeln!(out, "vegetables:");
+    for v in &a.vegetables {
+        let first = match (v.attempts_to_first_success, v.first_success_attempt) {
+            (Some(k), Some(n)) => format!(
+                "first success after {k} attempt{} (run attempt {n})",
+                if k == 1 { "" } else { "s" }
+            ),
+            _ => "no success".to_string(),
+        };
+        let fails: Vec<String> = v
+            .failures_by_reason
+            .iter()
+            .map(|(r, k)| format!("{r} ×{k}"))
+            .collect();
+        let _ = writeln!(
+            out,
+            "  {:>2}  {:<10} ({}, cluster {}): {} attempt{}, {}{}",
+            v.vegetable_index + 1,
+            v.vegetable,
+            v.class,
+            v.cluster,
+            v.attempts,
+            if v.attempts == 1 { "" } else { "s" },
+            first,
+            if fails.is_empty() {
+                String::new()
+            } else {
+                format!("; failures: {}", fails.join(", "))
+            }
+        );
+    }
+    if let Some(r) = a.attempts.iter().find(|r| r.outcome == "incomplete") {
+        let _ = writeln!(
+            out,
+            "attempt {} is incomplete: the log ends inside it (its statistics are partial)",
+            r.attempt
+        );
+    }
+    out
+}
+
+/// Mean true normal force per `bin_s` bin over a trace's ticks (0 for an empty bin).
+pub fn binned(tr: &ForceTrace, bin_s: f64) -> Vec<f64> {
+    let Some(last) = tr.points.last() else {
+        return Vec::new();
+    };
+    let n = (last.t_s / bin_s).floor() as usize + 1;
+    let mut sum = vec![0.0; n];
+    let mut count = vec![0u32; n];
+    for p in &tr.points {
+        let i = ((p.t_s / bin_s).floor() as usize).min(n - 1);
+        sum[i] += p.normal_true_n;
+        count[i] += 1;
+    }
+    sum.iter()
+        .zip(&count)
+        .map(|(s, c)| if *c == 0 { 0.0 } else { s / *c as f64 })
+        .collect()
+}
+
+/// The time bins of the zoom's force trace line.
+pub const TRACE_BIN_S: f64 = 0.25;
+
+/// The zoom into one attempt: its skills, its force trace, what the camera saw.
+pub fn attempt(a: &Analysis, r: &AttemptRow) -> String {
+    let mut out = header(a);
+    let _ = writeln!(
+        out,
+        "attempt {}: {} ({}, vegetable {} of the sequence, its attempt {}), cluster {}, action {} ({}), target force {:.2} N",
+        r.attempt,
+        r.vegetable,
+        r.class,
+        r.vegetable_index + 1,
+        r.vegetable_attempt,
+        r.cluster,
+        r.action,
+        r.choice,
+        r.target_force_n
+    );
+    let _ = writeln!(
+        out,
+        "  t {:.3}–{} s; outcome {}{}; reward {}; Q {}",
+        r.start_s,
+        opt_f(r.end_s, 3),
+        r.outcome,
+        r.reason
+            .as_deref()
+            .map_or(String::new(), |x| format!(" ({x})")),
+        r.reward.map_or("-".to_string(), |x| format!("{x:+.1}")),
+        q_text(r)
+    );
+    let _ = writeln!(out, "skills:");
+    for s in &r.skills {
+        let _ = writeln!(
+            out,
+            "  skill {:>3}  {:<18} {:<10} F_d {:>5.2} N  t {:>8.3}–{:>8} s  {:>6} ticks  {}{}",
+            s.skill_index,
+            s.skill,
+            s.object.as_deref().unwrap_or("-"),
+            s.target_force_n,
+            s.start_s,
+            opt_f(s.end_s, 3),
+            s.ticks.map_or("-".to_string(), |t| t.to_string()),
+            s.outcome,
+            if s.appended { " (appended)" } else { "" }
+        );
+    }
+    let _ = writeln!(out, "force (the stroke):");
+    let _ = writeln!(
+        out,
+        "  F/T sensed (what the evaluation read): {} commands, {} in contact, normal force mean {:.3} N (min {:.3}, max {:.3}, σ {:.3}), blade engaged {} of the sliding contact ticks, {} contact losses",
+        r.stroke_ticks,
+        pct(r.contact_fraction),
+        r.normal_force.mean_n,
+        r.normal_force.min_n,
+        r.normal_force.max_n,
+        r.normal_force.std_n,
+        pct(r.engaged_fraction),
+        r.contact_losses
+    );
+    let t = &r.truth;
+    let _ = writeln!(
+        out,
+        "  world truth: {} ticks, {} in contact, normal force mean {:.3} N (min {:.3}, max {:.3}), blade engaged {} of the contact ticks",
+        t.ticks,
+        t.contact_ticks,
+        t.normal_force.mean_n,
+        t.normal_force.min_n,
+        t.normal_force.max_n,
+        if t.contact_ticks == 0 {
+            "0%".to_string()
+        } else {
+            pct(t.engaged_ticks as f64 / t.contact_ticks as f64)
+        }
+    );
+    if let Some(p) = &r.produce {
+        let _ = writeln!(
+            out,
+            "  the individual's thresholds: blade engages at {:.3} N (releases below {:.3} N), gouges above {:.3} N; {} stroke ticks above the damage force",
+            p.engage_force_n, p.release_force_n, p.damage_force_n, t.ticks_above_damage
+        );
+    }
+    if let Some(tr) = a.trace(r.attempt).filter(|tr| !tr.points.is_empty()) {
+        let bins: Vec<String> = binned(tr, TRACE_BIN_S)
+            .iter()
+            .map(|f| format!("{f:.2}"))
+            .collect();
+        let _ = writeln!(
+            out,
+            "  true normal force [N] per {TRACE_BIN_S} s from the first contact skill's start ({} ticks): {}",
+            tr.points.len(),
+            bins.join(" ")
+        );
+    } else {
+        let _ = writeln!(out, "  no contact skill ran");
+    }
+    let c = &r.camera;
+    let _ = writeln!(out, "camera:");
+    let _ = writeln!(
+        out,
+        "  {} frames ({}–{}); {} seen `{}` {} → `{}` {}",
+        c.frames,
+        c.first_frame.map_or("-".to_string(), |f| f.to_string()),
+        c.last_frame.map_or("-".to_string(), |f| f.to_string()),
+        r.vegetable,
+        c.state_first.as_deref().unwrap_or("-"),
+        c.visible_peeled_first
+            .map_or("-".to_string(), |x| format!("{:.1}%", 100.0 * x)),
+        c.state_last.as_deref().unwrap_or("-"),
+        c.visible_peeled_last
+            .map_or("-".to_string(), |x| format!("{:.1}%", 100.0 * x)),
+    );
+    for (frame, t_s, state) in &c.state_changes {
+        let _ = writeln!(out, "  frame {frame} (t {t_s:.3} s): seen `{state}`");
+    }
+    let _ = writeln!(
+        out,
+        "  peeled gain credited to this attempt {}; the world peeled {} and gouged {} skin cells; damage seen {}, true {}",
+        r.peeled_fraction_gained
+            .map_or("-".to_string(), |p| format!("{:.1}%", 100.0 * p)),
+        r.cells_peeled,
+        r.cells_damaged,
+        r.damage_seen.map_or("-".to_string(), |b| b.to_string()),
+        r.damaged_true.map_or("-".to_string(), |b| b.to_string())
+    );
+    out
+}
