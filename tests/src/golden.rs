@@ -246,8 +246,11 @@ fn describe_learner(s: &State, out: &mut String) {
 /// Records `scenario` (a path under `scenarios/`), replays each marker from the log and
 /// returns the golden text.
 fn golden_text(scenario: &str) -> String {
-    let model = Model::compile(&lfd_tests::sources(scenario), None)
-        .unwrap_or_else(|e| panic!("{scenario}: {e}"));
+    // The scenario's path as a user gives it from the repository root: the log records it, so
+    // an absolute path would make the digest depend on where the repository is checked out.
+    let mut sources = lfd_tests::sources(scenario);
+    sources.scenario.path = format!("scenarios/{scenario}");
+    let model = Model::compile(&sources, None).unwrap_or_else(|e| panic!("{scenario}: {e}"));
     let sim = lfd_sim::Sim::compile(model).unwrap_or_else(|e| panic!("{scenario}: {e}"));
     let (bytes, live_end) = lfd_tools::run::simulate_to_bytes(&sim, scenario).unwrap();
     let reader = LogReader::from_bytes_named(scenario, bytes).unwrap();
