@@ -12,6 +12,7 @@ use lfd_core::{
 use crate::demo::{DemoError, DemoPlan};
 use crate::dynamics::{ArmError, ArmModel};
 use crate::infer::{InferError, InferModel};
+use crate::skills::scratch::Scratch;
 use crate::world::{WorldError, WorldModel};
 
 /// The URDF link whose frame is the arm's tip.
@@ -55,6 +56,8 @@ pub struct Sim {
     pub world: WorldModel,
     pub demo: DemoPlan,
     pub infer: InferModel,
+    /// Memos of the controller's pure functions (not State: see `skills::scratch`).
+    pub scratch: Scratch,
 }
 
 impl Sim {
@@ -73,6 +76,7 @@ impl Sim {
             world,
             demo,
             infer,
+            scratch: Scratch::default(),
         })
     }
 }
@@ -120,7 +124,7 @@ pub fn decide(sim: &Sim, state: &State) -> Result<Vec<Proposed>, SimError> {
         }
         Phase::Execution => {
             let mut out = Vec::with_capacity(8);
-            crate::exec::decide_execution(model, &sim.world, state, &mut out);
+            crate::exec::decide_execution(model, &sim.world, &sim.scratch, state, &mut out);
             out
         }
         Phase::Finished => Vec::new(),

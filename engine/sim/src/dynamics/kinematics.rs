@@ -50,6 +50,19 @@ impl ArmModel {
         (tip, self.jacobian_from_poses(&poses, &tip, point_in_tip))
     }
 
+    /// [`ArmModel::tip_and_jacobian`] at two points from one forward-kinematics pass (each
+    /// Jacobian the same, bit for bit, as its own call).
+    pub fn tip_and_jacobians(
+        &self,
+        q: &[f64; DOF],
+        points_in_tip: [&Vector3<f64>; 2],
+    ) -> (Isometry3<f64>, [Jacobian; 2]) {
+        let poses = self.fk_all(q);
+        let tip = poses[DOF - 1] * self.tip_offset;
+        let jac = |p: &Vector3<f64>| self.jacobian_from_poses(&poses, &tip, p);
+        (tip, [jac(points_in_tip[0]), jac(points_in_tip[1])])
+    }
+
     /// The Jacobian from the body poses of [`ArmModel::fk_all`] and the tip pose.
     fn jacobian_from_poses(
         &self,

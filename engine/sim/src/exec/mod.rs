@@ -114,7 +114,13 @@ fn state_index(clusters: &ClustersAssigned, label: &str) -> Option<u16> {
 }
 
 /// The next batch of Execution events (see the module doc).
-pub fn decide_execution(model: &Model, wm: &WorldModel, state: &State, out: &mut Vec<Proposed>) {
+pub fn decide_execution(
+    model: &Model,
+    wm: &WorldModel,
+    scratch: &skills::scratch::Scratch,
+    state: &State,
+    out: &mut Vec<Proposed>,
+) {
     let now = state.sim_time_ns;
     let at = |event| Proposed {
         sim_time_ns: now,
@@ -260,7 +266,7 @@ pub fn decide_execution(model: &Model, wm: &WorldModel, state: &State, out: &mut
     // 4. A skill runs: end it, or one tick.
     if let Some(skill) = state.exec.skill.as_ref() {
         // One controller context per tick serves the goal check and the command.
-        let cmd = match skills::goal_or_command(model, wm, state) {
+        let cmd = match skills::goal_or_command(model, wm, scratch, state) {
             Some(skills::SkillTick::Ended(outcome)) => {
                 out.push(at(Event::SkillEnded(SkillEnded {
                     skill_index: skill.skill_index,

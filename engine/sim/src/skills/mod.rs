@@ -48,11 +48,15 @@
 
 pub mod control;
 pub mod plan;
+pub mod scratch;
+
+use std::sync::Arc;
 
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 
 use lfd_core::event::{
-    AnchorEstimate, Gains, PolicyStep, SkillCommanded, SkillOutcome, SkillStarted,
+    AnchorEstimate, Gains, PolicyStep, SegmentClassified, SkillCommanded, SkillOutcome,
+    SkillStarted,
 };
 use lfd_core::scenario::ObjectKind;
 use lfd_core::types::{FailureReason, Joints, ObjectId, Skill, Vec3, DOF, NS_PER_S, TICK_NS};
@@ -60,13 +64,15 @@ use lfd_core::{Model, State};
 
 use crate::world::sensors::payload_wrench_at_rest;
 use crate::world::{
-    hold_torque, tool_in_world, tool_pose_and_jacobian, WorldModel, DT_S, FINGER_MAX_RAD,
+    hold_torque, tool_in_world, tool_pose_and_jacobian, ToolJacobian, WorldModel, DT_S,
+    FINGER_MAX_RAD,
 };
 use control::{
     cartesian_stiffness_torque, clamp_norm, dls_step, force_torque, joint_tracking_torque, lowpass,
     orientation_error, point_velocity,
 };
 use plan::Stroke;
+use scratch::{Scratch, StrokeKey};
 
 /// Joint tracking bandwidth ω per joint (rad/s) and damping ratio ζ. Estimate: 40 rad/s (≈ 6 Hz)
 /// on the shoulder and elbow tracks the slow skill trajectories within a millimetre while
@@ -245,19 +251,55 @@ pub struct Ctx<'a> {
     pub model: &'a Model,
     pub wm: &'a WorldModel,
     pub state: &'a State,
+    pub scratch: &'a Scratch,
     pub started: &'a SkillStarted,
     pub step: &'a PolicyStep,
     pub held: Option<ObjectId>,
     /// The camera anchor of the skill's object after this tick's frame.
     pub anchor: Option<AnchorEstimate>,
     /// The attempt's stroke when the skill works on the policy's contact object.
-    pub stroke: Option<Stroke>,
+    pub stroke: Option<Arc<Stroke>>,
     /// Seconds since the skill started (its commands so far).
     pub t_s: f64,
+    /// The kinematics at the state's q, computed once per tick.
+    pub kin: Kin,
+}
+
+/// The arm's kinematics at the state's q for what the hand holds: one forward-kinematics pass
+/// serves the tool pose, the tool Jacobian, the hand pose and the F/T payload's Jacobian (the
+/// same numbers, bit for bit, as the separate calls).
+#[derive(Debug, Clone, Copy)]
+pub struct Kin {
+    /// The tool point's pose (hand orientation).
+    pub tool: nalgebra::Isometry3<f64>,
+    pub tool_jac: ToolJacobian,
+    /// The hand (tip link) pose.
+    pub hand: nalgebra::Isometry3<f64>,
+    /// The Jacobian at the F/T payload's centre of mass.
+    pub com_jac: ToolJacobian,
+}
+
+impl Kin {
+    pub fn at(wm: &WorldModel, held: Option<ObjectId>, q: &Joints) -> Kin {
+        let tip = wm.held_geometry(held).tip_in_hand_m;
+        let com = wm.payload(held).com_in_hand_m;
+        let (hand, [tool_jac, com_jac]) = wm.arm(held).tip_and_jacobians(q, [&tip, &com]);
+        Kin {
+            tool: hand * nalgebra::Translation3::from(tip),
+            tool_jac,
+            hand,
+            com_jac,
+        }
+    }
 }
 
 /// The context of the running skill (None when no skill runs or the policy is missing).
-pub fn context<'a>(model: &'a Model, wm: &'a WorldModel, state: &'a State) -> Option<Ctx<'a>> {
+pub fn context<'a>(
+    model: &'a Model,
+    wm: &'a WorldModel,
+    scratch: &'a Scratch,
+    state: &'a State,
+) -> Option<Ctx<'a>> {
     let started = state.exec.skill.as_ref()?;
     let step = state
         .inference
@@ -281,32 +323,43 @@ pub fn context<'a>(model: &'a Model, wm: &'a WorldModel, state: &'a State) -> Op
                 frames: 0,
                 camera_frame: 0,
             };
-            stroke_of(model, wm, state, object, Some(&a))
+            stroke_memo(scratch, model, wm, state, object, Some(&a))
         })
     } else {
-        stroke_of(model, wm, state, object, anchor.as_ref())
+        stroke_memo(scratch, model, wm, state, object, anchor.as_ref())
     };
+    let held = state.robot.grasped;
     Some(Ctx {
         model,
         wm,
         state,
+        scratch,
         started,
         step,
-        held: state.robot.grasped,
+        held,
         anchor,
         stroke,
         t_s: state.exec.skill_ticks as f64 * DT_S,
+        kin: Kin::at(wm, held, &state.robot.q),
     })
 }
 
-/// The attempt's stroke on `object` (when it is the policy's contact object).
-pub fn stroke_of(
+/// What [`plan::stroke`] needs for the attempt's stroke on `object`, and its memo key.
+struct StrokeInputs<'s> {
+    key: StrokeKey,
+    object: ObjectId,
+    seg: &'s SegmentClassified,
+    position_m: Vec3,
+    rate_hz: f64,
+    strip: usize,
+}
+
+fn stroke_inputs<'s>(
     model: &Model,
-    wm: &WorldModel,
-    state: &State,
+    state: &'s State,
     object: Option<ObjectId>,
     anchor: Option<&AnchorEstimate>,
-) -> Option<Stroke> {
+) -> Option<StrokeInputs<'s>> {
     let (cstep, policy_obj) = plan::contact_step(model, state)?;
     let attempt = state.exec.attempt.as_ref()?;
     let cobj = slot_object(model, attempt.vegetable, Some(policy_obj))?;
@@ -321,7 +374,65 @@ pub fn stroke_of(
     } else {
         lfd_core::types::CAMERA_HZ as f64
     };
-    plan::stroke(wm, state, cobj, &pos, seg, rate, strip)
+    let yaw = state.objects.get(cobj as usize).map_or(0.0, |o| o.yaw_rad);
+    Some(StrokeInputs {
+        key: StrokeKey {
+            object: cobj,
+            anchor_bits: pos.map(f64::to_bits),
+            yaw_bits: yaw.to_bits(),
+            contact_step: cstep,
+            rate_bits: rate.to_bits(),
+            strip: strip as u64,
+        },
+        object: cobj,
+        seg,
+        position_m: pos,
+        rate_hz: rate,
+        strip,
+    })
+}
+
+/// The attempt's stroke on `object` (when it is the policy's contact object).
+pub fn stroke_of(
+    model: &Model,
+    wm: &WorldModel,
+    state: &State,
+    object: Option<ObjectId>,
+    anchor: Option<&AnchorEstimate>,
+) -> Option<Stroke> {
+    let i = stroke_inputs(model, state, object, anchor)?;
+    plan::stroke(
+        wm,
+        state,
+        i.object,
+        &i.position_m,
+        i.seg,
+        i.rate_hz,
+        i.strip,
+    )
+}
+
+/// [`stroke_of`] through the run's memo.
+fn stroke_memo(
+    scratch: &Scratch,
+    model: &Model,
+    wm: &WorldModel,
+    state: &State,
+    object: Option<ObjectId>,
+    anchor: Option<&AnchorEstimate>,
+) -> Option<Arc<Stroke>> {
+    let i = stroke_inputs(model, state, object, anchor)?;
+    scratch.stroke(i.key, || {
+        plan::stroke(
+            wm,
+            state,
+            i.object,
+            &i.position_m,
+            i.seg,
+            i.rate_hz,
+            i.strip,
+        )
+    })
 }
 
 /// The object a policy step acts on during an attempt on `vegetable`: the policy's task object
@@ -660,15 +771,30 @@ pub fn strip_orientation(
     held: Option<ObjectId>,
     k: &Stroke,
 ) -> UnitQuaternion<f64> {
-    let shoulder = wm.arm(held).joint_origin(0).translation.vector;
     let home_orient = tool_in_world(wm, held, &model.spec.execution.home_q).rotation;
+    strip_orientation_from(wm, held, &home_orient, k)
+}
+
+/// [`strip_orientation`] from the home pose's tool orientation.
+fn strip_orientation_from(
+    wm: &WorldModel,
+    held: Option<ObjectId>,
+    home_orient: &UnitQuaternion<f64>,
+    k: &Stroke,
+) -> UnitQuaternion<f64> {
+    let shoulder = wm.arm(held).joint_origin(0).translation.vector;
     let mid = k.surface_at(0.5 * (k.s_start_m + k.s_end_m));
-    surface_orientation(&home_orient, &tool_axis(&k.normal, &mid, &shoulder))
+    surface_orientation(home_orient, &tool_axis(&k.normal, &mid, &shoulder))
 }
 
 fn law(ctx: &Ctx<'_>, tool: &nalgebra::Isometry3<f64>, ph: &Phase) -> (Law, u32) {
     let start_orient = start_orientation(ctx);
-    let on_strip = |k: &Stroke| strip_orientation(ctx.model, ctx.wm, ctx.held, k);
+    let home_q = &ctx.model.spec.execution.home_q;
+    let home_orient = ctx
+        .scratch
+        .tool_pose(ctx.held, home_q, || tool_in_world(ctx.wm, ctx.held, home_q))
+        .rotation;
+    let on_strip = |k: &Stroke| strip_orientation_from(ctx.wm, ctx.held, &home_orient, k);
     let start = Vector3::from(ctx.started.start_tool_m);
     let anchor = object_anchor(ctx);
     let up = Vector3::z();
@@ -845,7 +971,10 @@ fn retract_goal(ctx: &Ctx<'_>, n: &Vector3<f64>) -> Vector3<f64> {
 
 /// The orientation the skill holds when it has no surface to orient to: the tool's at the start.
 fn start_orientation(ctx: &Ctx<'_>) -> UnitQuaternion<f64> {
-    tool_in_world(ctx.wm, ctx.held, &ctx.started.start_q).rotation
+    let q = &ctx.started.start_q;
+    ctx.scratch
+        .tool_pose(ctx.held, q, || tool_in_world(ctx.wm, ctx.held, q))
+        .rotation
 }
 
 /// How far the tool leans off the surface normal, tip away from the shoulder (rad). Zero: the
@@ -902,8 +1031,13 @@ fn transport_goal(ctx: &Ctx<'_>) -> Option<Vector3<f64>> {
 }
 
 /// One tick of the running skill's controller. None when no skill runs.
-pub fn command(model: &Model, wm: &WorldModel, state: &State) -> Option<SkillCommanded> {
-    let ctx = context(model, wm, state)?;
+pub fn command(
+    model: &Model,
+    wm: &WorldModel,
+    scratch: &Scratch,
+    state: &State,
+) -> Option<SkillCommanded> {
+    let ctx = context(model, wm, scratch, state)?;
     Some(command_in(&ctx))
 }
 
@@ -913,12 +1047,15 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
     let q = state.robot.q;
     let qd = state.robot.qd;
     let prev = state.exec.last_command.as_ref();
-    let (tool, jac) = tool_pose_and_jacobian(wm, held, &q);
+    let Kin {
+        tool,
+        tool_jac: jac,
+        hand: hand_now,
+        com_jac: jac_com,
+    } = ctx.kin;
     let p = tool.translation.vector;
-    // The hand pose and the F/T payload's velocity at (q, q̇), once per tick (sensing and the
-    // command's `payload_velocity_m_per_s` use the same numbers).
-    let com = wm.payload(held).com_in_hand_m;
-    let (hand_now, jac_com) = wm.arm(held).tip_and_jacobian(&q, &com);
+    // The F/T payload's velocity at (q, q̇), once per tick (sensing and the command's
+    // `payload_velocity_m_per_s` use the same numbers).
     let payload_v = point_velocity(&jac_com, &qd);
     let ph = phase_now(ctx, &tool);
     let (law, waypoint) = law(ctx, &tool, &ph);
@@ -1174,8 +1311,13 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
 }
 
 /// The goal condition of the running skill: Some(outcome) when it ends now.
-pub fn goal(model: &Model, wm: &WorldModel, state: &State) -> Option<SkillOutcome> {
-    let ctx = context(model, wm, state)?;
+pub fn goal(
+    model: &Model,
+    wm: &WorldModel,
+    scratch: &Scratch,
+    state: &State,
+) -> Option<SkillOutcome> {
+    let ctx = context(model, wm, scratch, state)?;
     goal_in(&ctx)
 }
 
@@ -1193,8 +1335,13 @@ pub enum SkillTick {
 }
 
 /// See [`SkillTick`].
-pub fn goal_or_command(model: &Model, wm: &WorldModel, state: &State) -> Option<SkillTick> {
-    let ctx = context(model, wm, state)?;
+pub fn goal_or_command(
+    model: &Model,
+    wm: &WorldModel,
+    scratch: &Scratch,
+    state: &State,
+) -> Option<SkillTick> {
+    let ctx = context(model, wm, scratch, state)?;
     Some(match goal_in(&ctx) {
         Some(outcome) => SkillTick::Ended(outcome),
         None => SkillTick::Command(command_in(&ctx)),
@@ -1207,7 +1354,7 @@ fn reached(
     orient: &UnitQuaternion<f64>,
     last: &SkillCommanded,
 ) -> bool {
-    let (tool, jac) = tool_pose_and_jacobian(ctx.wm, ctx.held, &ctx.state.robot.q);
+    let (tool, jac) = (ctx.kin.tool, ctx.kin.tool_jac);
     let v = point_velocity(&jac, &ctx.state.robot.qd);
     (goal - tool.translation.vector).norm() < REACH_TOL_M
         && (goal - Vector3::from(last.desired_tool_in_world_m)).norm() < 0.2 * REACH_TOL_M
@@ -1225,7 +1372,7 @@ fn goal_in(ctx: &Ctx<'_>) -> Option<SkillOutcome> {
         return fail(FailureReason::TrajectoryFailed);
     }
     let last = state.exec.last_command.as_ref()?;
-    let tool = tool_in_world(ctx.wm, ctx.held, &state.robot.q);
+    let tool = ctx.kin.tool;
     let ph = Phase {
         phase: last.phase,
         start_tick: last.phase_start_tick,

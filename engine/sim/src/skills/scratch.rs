@@ -1,0 +1,147 @@
+//! Memos of pure functions the controller evaluates every tick on inputs that change rarely: the
+//! attempt's stroke plan (constant while a contact skill runs, and between camera frames
+//! otherwise) and the tool pose at a constant configuration (a skill's start, home). It owns the
+//! memo tables only. It must not be State (a run and its replay never read it), must not change
+//! a result: every entry is keyed on the exact bits of every input the memoised function reads,
+//! so a hit returns what the call would return, and a miss calls it.
+//!
+//! Why: `plan::stroke` smooths the demonstrated trajectory and ranks the strips (≈ 10 k
+//! instructions), and forward kinematics costs ≈ 1.5 k; the controller needed both several times
+//! per 1 ms tick for numbers that had not changed (see BENCHMARKS.md).
+
+use std::cell::RefCell;
+use std::sync::Arc;
+
+use lfd_core::types::{Joints, ObjectId, DOF};
+use nalgebra::Isometry3;
+
+use super::plan::Stroke;
+
+/// Everything [`super::plan::stroke`] reads, as exact bits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StrokeKey {
+    pub object: ObjectId,
+    /// The believed position of the vegetable (the anchor), bit patterns.
+    pub anchor_bits: [u64; 3],
+    /// The object's yaw in the State (the believed capsule's axis).
+    pub yaw_bits: u64,
+    /// The contact step of the policy (its segment's trajectory is fixed after inference).
+    pub contact_step: u32,
+    pub rate_bits: u64,
+    pub strip: u64,
+}
+
+/// A tool pose at `q` for what the hand holds.
+type PoseKey = (Option<ObjectId>, [u64; DOF]);
+
+/// Memo slots of the constant-configuration tool poses (a skill's start and home).
+const POSE_SLOTS: usize = 4;
+
+/// The memo tables (one per run: each [`crate::pipeline::Sim`] owns one).
+#[derive(Debug, Default)]
+pub struct Scratch {
+    stroke: RefCell<Option<(StrokeKey, Option<Arc<Stroke>>)>>,
+    poses: RefCell<PoseMemo>,
+}
+
+#[derive(Debug, Default)]
+struct PoseMemo {
+    slots: [Option<(PoseKey, Isometry3<f64>)>; POSE_SLOTS],
+    next: usize,
+}
+
+/// The bit patterns of a joint vector.
+pub fn joint_bits(q: &Joints) -> [u64; DOF] {
+    core::array::from_fn(|i| q[i].to_bits())
+}
+
+impl Scratch {
+    /// The stroke for `key`, computed by `f` on a miss (None results are memoised too).
+    pub fn stroke(
+        &self,
+        key: StrokeKey,
+        f: impl FnOnce() -> Option<Stroke>,
+    ) -> Option<Arc<Stroke>> {
+        if let Some((k, v)) = self.stroke.borrow().as_ref() {
+            if *k == key {
+                return v.clone();
+            }
+        }
+        let v = f().map(Arc::new);
+        *self.stroke.borrow_mut() = Some((key, v.clone()));
+        v
+    }
+
+    /// The tool pose at `q` for `held`, computed by `f` on a miss.
+    pub fn tool_pose(
+        &self,
+        held: Option<ObjectId>,
+        q: &Joints,
+        f: impl FnOnce() -> Isometry3<f64>,
+    ) -> Isometry3<f64> {
+        let key = (held, joint_bits(q));
+        if let Some((_, pose)) = self
+            .poses
+            .borrow()
+            .slots
+            .iter()
+            .flatten()
+            .find(|(k, _)| *k == key)
+        {
+            return *pose;
+        }
+        let pose = f();
+        let mut memo = self.poses.borrow_mut();
+        let at = memo.next;
+        memo.slots[at] = Some((key, pose));
+        memo.next = (at + 1) % POSE_SLOTS;
+        pose
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Translation3;
+
+    #[test]
+    fn a_hit_needs_every_input_bit_to_match() {
+        let s = Scratch::default();
+        let q = [0.1; DOF];
+        let p1 = Isometry3::from_parts(Translation3::new(1.0, 0.0, 0.0), Default::default());
+        let p2 = Isometry3::from_parts(Translation3::new(2.0, 0.0, 0.0), Default::default());
+        assert_eq!(s.tool_pose(None, &q, || p1), p1);
+        // The same inputs hit (the closure is not called).
+        assert_eq!(s.tool_pose(None, &q, || unreachable!()), p1);
+        // One ulp, or another held object, misses.
+        let mut q2 = q;
+        q2[3] = f64::from_bits(q2[3].to_bits() + 1);
+        assert_eq!(s.tool_pose(None, &q2, || p2), p2);
+        assert_eq!(s.tool_pose(Some(1), &q, || p2), p2);
+        // −0.0 and 0.0 are different keys (bits), so a hit can never change a result.
+        assert_eq!(s.tool_pose(None, &[0.0; DOF], || p1), p1);
+        assert_eq!(s.tool_pose(None, &[-0.0; DOF], || p2), p2);
+    }
+
+    #[test]
+    fn the_stroke_memo_keeps_the_last_key_and_memoises_none() {
+        let s = Scratch::default();
+        let key = StrokeKey {
+            object: 1,
+            anchor_bits: [1, 2, 3],
+            yaw_bits: 0,
+            contact_step: 2,
+            rate_bits: 30f64.to_bits(),
+            strip: 0,
+        };
+        assert!(s.stroke(key, || None).is_none());
+        assert!(s.stroke(key, || unreachable!()).is_none());
+        let other = StrokeKey { strip: 1, ..key };
+        let mut calls = 0;
+        let _ = s.stroke(other, || {
+            calls += 1;
+            None
+        });
+        assert_eq!(calls, 1);
+    }
+}
