@@ -296,17 +296,18 @@ const GOLDEN_RNEA: [&str; DOF] = [
     "bf8c168ac0ee8e8e",
     "bf44b785c2551a74",
 ];
-/// q after 1000 ticks, ≈ [0.1693, −0.4418, 0.3322, 1.2299, −0.3896, 0.8004, 0.1987]. s0's last
-/// bit moved (…c7 → …c8) with the z-axis fast paths and the exactly symmetric inertia blocks of
-/// ABA (a rounding change only; g(q) and RNEA kept their bits).
+/// q after 1000 ticks, ≈ [0.1693, −0.4418, 0.3322, 1.2299, −0.3896, 0.8004, 0.1987]. Rounding
+/// changes only: s0's last bit moved (…c7 → …c8) with the z-axis fast paths and the exactly
+/// symmetric inertia blocks of ABA, and the last 1–5 bits of five joints moved when ABA went to
+/// root coordinates (session 3; g(q) and RNEA kept their bits).
 const GOLDEN_TRAJECTORY_Q: [&str; DOF] = [
-    "3fc5abd949af09c8",
-    "bfdc461c29fcfc20",
-    "3fd542f931f8bf6a",
-    "3ff3ad9d05670940",
+    "3fc5abd949af09e2",
+    "bfdc461c29fcfc30",
+    "3fd542f931f8bf73",
+    "3ff3ad9d0567093f",
     "bfd8eeb24537c030",
     "3fe99cbf616bb0ed",
-    "3fc96d8e1f3b17cd",
+    "3fc96d8e1f3b17cc",
 ];
 
 #[test]

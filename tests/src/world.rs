@@ -780,8 +780,9 @@ fn golden_pressing_trajectory() {
 /// The golden bits of [`golden_pressing_trajectory`] (update only for an intended change, and
 /// say why in the commit).
 /// Re-blessed for the z-axis fast paths of the dynamics and the exactly symmetric inertia blocks
-/// of ABA/CRBA (floating-point rounding only: q moved in the last 1–3 significant digits shown).
-const GOLDEN: &str = "digest d5bd17eb8713a577\n\
-q be92ac0856d2d24a bfe197731cbd97c0 3e8ddd0c63b6ceb2 3fe7ffe0f32aa19a 3eb58a5946b4ceb9 3ff428169bf50142 3e556a5e1c298269\n\
-normal 3fffc5bd533da80c\n\
-wrench 3ff1cc16bb55ea83 bf414166195b7ef4 4024a33d3f76c939";
+/// of ABA/CRBA, and again for ABA in root coordinates (session 3): floating-point rounding only,
+/// q moved in the last 1–4 significant digits shown.
+const GOLDEN: &str = "digest fe6e5c5b8f5256fa\n\
+q be92ac0856e56193 bfe197731cbd97b8 3e8ddd0c63750ccd 3fe7ffe0f32aa18c 3eb58a5946b25d57 3ff428169bf50135 3e556a5e1c516b44\n\
+normal 3fffc5bd533d81ef\n\
+wrench 3ff1cc16bb55ea74 bf4141661964f220 4024a33d3f76cd34";

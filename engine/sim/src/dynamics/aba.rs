@@ -4,8 +4,16 @@
 //! integrator does), must not allocate, must not use `Dyn` matrices or factorise `M`, and must
 //! not call std transcendentals.
 //!
-//! Revolute joints only: the motion subspace of joint i is `S = [axisᵢ; 0]` in body i's frame, so
-//! `U = I·S` is a column pair of the articulated inertia and `D = S·U` a scalar.
+//! Revolute joints only. Every spatial quantity is kept in root coordinates about the root
+//! origin (the "world-frame" form of the algorithm): the motion subspace of joint i is
+//! `S = [zᵢ; oᵢ × zᵢ]` (its axis zᵢ through its origin oᵢ, both in the root frame), each body's
+//! rigid inertia is moved into the root frame once, and a child's projected articulated inertia
+//! adds to its parent's as it is. The body-frame form pays three 3×3 congruences per joint to carry
+//! each articulated inertia into its parent's frame; this form pays one, on the rigid inertia, and
+//! takes 20% fewer instructions for the world tick (BENCHMARKS.md). The price is conditioning:
+//! inertias about the root origin carry parallel-axis terms (m·|p|² ≈ 1–5 kg·m² at 1 m) far larger
+//! than the wrist's own (≈ 10⁻⁴ kg·m²), so the wrist's accelerations are good to ≈ 10⁻¹² relative
+//! instead of ≈ 10⁻¹⁵ — far below the integration error of a 1 ms step.
 
 use super::chain::{ArmModel, DOF};
 use super::spatial::{ArticulatedInertia, ExternalWrench, Force, Motion};
@@ -21,85 +29,66 @@ fn aba_impl(
     let x = model.xforms(q);
     let zero3 = nalgebra::Vector3::zeros();
 
-    // Pass 1: velocities, velocity-product accelerations, bias forces.
+    // Pass 1, root to tip: each body's transform from the root, its joint's motion subspace
+    // S = [z; o × z] in root coordinates (axis z through the joint origin o), the body
+    // velocity, the velocity-product acceleration c = v × S q̇ and the bias force v ×* I v, with
+    // the rigid inertia moved into the root frame.
+    let mut s = [Motion::ZERO; DOF];
     let mut c = [Motion::ZERO; DOF];
     let mut ia = [ArticulatedInertia::from_rigid(&model.bodies[0]); DOF];
     let mut pa = [Force::ZERO; DOF];
     let mut v = Motion::ZERO;
-    // The tip wrench, carried body by body into the tip's frame (cheaper than composing the
-    // transforms root → tip: two 3×3 products and a cross product per joint instead of a 3×3
-    // product and more).
-    let mut fe = wrench.map(|w| w.to_spatial());
+    let mut x_root = x[0];
     for i in 0..DOF {
-        let body = &model.bodies[i];
-        let j = &model.joints[i];
-        v = x[i].apply_motion(&v);
-        if j.axis_z {
-            // vj = [0 0 q̇; 0], so v × vj = [ω_y q̇, −ω_x q̇, 0; v_y q̇, −v_x q̇, 0].
-            v.ang.z += qd[i];
-            c[i] = Motion::new(
-                nalgebra::Vector3::new(v.ang.y * qd[i], -v.ang.x * qd[i], 0.0),
-                nalgebra::Vector3::new(v.lin.y * qd[i], -v.lin.x * qd[i], 0.0),
-            );
-        } else {
-            let vj = Motion::new(j.axis * qd[i], zero3);
-            v = v.add(&vj);
-            c[i] = v.cross_motion(&vj);
-        }
         if i > 0 {
-            ia[i] = ArticulatedInertia::from_rigid(body);
+            x_root = x[i].compose(&x_root);
         }
+        let j = &model.joints[i];
+        let z = if j.axis_z {
+            let e = &x_root.e;
+            nalgebra::Vector3::new(e[(2, 0)], e[(2, 1)], e[(2, 2)])
+        } else {
+            x_root.e.tr_mul(&j.axis)
+        };
+        s[i] = Motion::new(z, x_root.r.cross(&z));
+        let vj = Motion::new(s[i].ang * qd[i], s[i].lin * qd[i]);
+        v = v.add(&vj);
+        c[i] = v.cross_motion(&vj);
+        let body = model.bodies[i].in_parent_of(&x_root);
+        ia[i] = ArticulatedInertia::from_rigid(&body);
         pa[i] = v.cross_force(&body.mul_motion(&v));
-        if let Some(f) = fe.as_mut() {
-            *f = x[i].apply_force(f);
-        }
     }
-    if let Some(fe) = fe {
-        pa[DOF - 1] = pa[DOF - 1].sub(&fe);
+    if let Some(w) = wrench {
+        pa[DOF - 1] = pa[DOF - 1].sub(&w.to_spatial());
     }
 
-    // Pass 2: articulated inertias and bias forces, tip to root.
+    // Pass 2, tip to root: articulated inertias and bias forces, all in root coordinates, so a
+    // child's projected inertia adds to its parent's without a transform.
     let mut u_col = [Force::ZERO; DOF];
     let mut inv_d = [0.0; DOF];
     let mut u = [0.0; DOF];
     for i in (0..DOF).rev() {
-        let j = &model.joints[i];
-        // U = I·S: on a z axis the third column of the articulated inertia.
-        let uc = if j.axis_z {
-            Force {
-                ang: ia[i].a.column(2).into_owned(),
-                lin: ia[i].b.row(2).transpose(),
-            }
-        } else {
-            ia[i].mul_revolute_axis(&j.axis)
-        };
-        let d = j.axis_dot(&uc.ang);
-        let id = 1.0 / d;
-        let ui = tau[i] - j.axis_dot(&pa[i].ang);
+        let uc = ia[i].mul_motion(&s[i]);
+        let id = 1.0 / s[i].dot(&uc);
+        let ui = tau[i] - s[i].dot(&pa[i]);
         u_col[i] = uc;
         inv_d[i] = id;
         u[i] = ui;
         if i > 0 {
             let ia_a = ia[i].sub_outer(&uc, id);
             let pa_a = pa[i].add(&ia_a.mul_motion(&c[i])).add_scaled(&uc, ui * id);
-            ia[i - 1] = ia[i - 1].add(&ia_a.to_parent(&x[i]));
-            pa[i - 1] = pa[i - 1].add(&x[i].transpose_apply_force(&pa_a));
+            ia[i - 1] = ia[i - 1].add(&ia_a);
+            pa[i - 1] = pa[i - 1].add(&pa_a);
         }
     }
 
-    // Pass 3: accelerations, root to tip.
+    // Pass 3, root to tip: accelerations (gravity as the root's upward acceleration).
     let mut qdd = [0.0; DOF];
     let mut a = Motion::new(zero3, -model.gravity);
     for i in 0..DOF {
-        let j = &model.joints[i];
-        let a_prime = x[i].apply_motion(&a).add(&c[i]);
+        let a_prime = a.add(&c[i]);
         qdd[i] = (u[i] - a_prime.dot(&u_col[i])) * inv_d[i];
-        a = a_prime;
-        if j.axis_z {
-            a.ang.z += qdd[i];
-        } else {
-            a.ang += j.axis * qdd[i];
-        }
+        a = a_prime.add_scaled(&s[i], qdd[i]);
     }
     qdd
 }
@@ -255,7 +244,12 @@ mod tests {
             let want = m.mass_matrix(&q).cholesky().unwrap().solve(&rhs);
             let got = m.aba(&q, &qd, &tau);
             for i in 0..DOF {
-                assert!((got[i] - want[i]).abs() < 1e-9, "joint {i}");
+                assert!(
+                    (got[i] - want[i]).abs() < 1e-11 * (1.0 + want[i].abs()),
+                    "joint {i}: {} vs {}",
+                    got[i],
+                    want[i]
+                );
             }
         }
     }
@@ -271,7 +265,13 @@ mod tests {
             let qdd = m.mass_matrix(&q).cholesky().unwrap().solve(&rhs);
             let aba = m.aba(&q, &qd, &tau);
             for i in 0..DOF {
-                assert!((aba[i] - qdd[i]).abs() < 1e-9, "joint {i}");
+                // Relative: random torques on the light wrist give q̈ of 10³–10⁴ rad/s².
+                assert!(
+                    (aba[i] - qdd[i]).abs() < 1e-11 * (1.0 + qdd[i].abs()),
+                    "joint {i}: {} vs {}",
+                    aba[i],
+                    qdd[i]
+                );
             }
         }
     }
