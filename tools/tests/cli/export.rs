@@ -367,30 +367,8 @@ fn errors_exit_2_once_naming_the_file() {
     assert!(LogReader::open(default_log()).is_ok());
 }
 
-/// The venv with the pinned official readers (made on first use).
-fn venv() -> PathBuf {
-    let dir = std::env::var_os("LFD_INTEROP_VENV")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("interop-venv"));
-    let script = repo().join("tools/interop/venv.sh");
-    let o = Command::new("bash")
-        .arg(&script)
-        .arg(&dir)
-        .output()
-        .expect("run bash tools/interop/venv.sh");
-    let (stdout, stderr) = text(&o);
-    assert!(
-        o.status.success(),
-        "cannot make the interoperability venv at {} with {} (python3 -m venv + pip install \
-         -r tools/interop/requirements.txt); the test needs it:\n{stdout}\n{stderr}",
-        dir.display(),
-        script.display()
-    );
-    dir
-}
-
 fn python_check(args: &[&str]) -> String {
-    let python = venv().join("bin/python");
+    let python = super::interop_venv().join("bin/python");
     let o = Command::new(&python)
         .arg(repo().join("tools/interop/check_export.py"))
         .args(args)

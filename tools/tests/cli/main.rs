@@ -7,10 +7,40 @@ mod bad_input;
 mod contract;
 mod crash;
 mod export;
+mod robot_pinocchio;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
+
+/// The interop venv with the pinned PyPI packages (tools/interop/requirements.txt), made by
+/// tools/interop/venv.sh on first use (under the target directory, or at `$LFD_INTEROP_VENV`
+/// when CI made it first) and reused while its stamp matches. Once per test process: two
+/// concurrent venv.sh runs on a missing venv would delete each other's half-made install. A venv
+/// that cannot be made fails the test that needs it, never skips it.
+pub fn interop_venv() -> &'static Path {
+    static VENV: OnceLock<PathBuf> = OnceLock::new();
+    VENV.get_or_init(|| {
+        let dir = std::env::var_os("LFD_INTEROP_VENV")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("interop-venv"));
+        let script = repo().join("tools/interop/venv.sh");
+        let o = Command::new("bash")
+            .arg(&script)
+            .arg(&dir)
+            .output()
+            .expect("run bash tools/interop/venv.sh");
+        let (stdout, stderr) = text(&o);
+        assert!(
+            o.status.success(),
+            "cannot make the interoperability venv at {} with {} (python3 -m venv + pip install \
+             -r tools/interop/requirements.txt); the interop tests need it:\n{stdout}\n{stderr}",
+            dir.display(),
+            script.display()
+        );
+        dir
+    })
+}
 
 pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
