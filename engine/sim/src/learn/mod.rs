@@ -17,11 +17,12 @@
 //!   from the start): with ε a uniformly random action, else the best, ties broken uniformly at
 //!   random (no force-ordering prior: that is what makes it the plain baseline).
 //! - `fixed` — one action at `fixed_force_n`, no choice and no Q update.
-//! - `signature` (ours) — the first attempt on a vegetable exploits the best action of its
-//!   cluster's table below the cluster's damage bound (a force that gouged one of its vegetables
-//!   is not exploited again); after a failure the next force comes from the failed attempts'
-//!   force signatures ([`signature`]): the sensed engaged fraction, the force profile and the
-//!   damage bracket, instead of a blind +0.3 N.
+//! - `signature` (ours) — the first attempt on a vegetable exploits its cluster's proven force
+//!   (the mean of the targets that reached the goal on the cluster); without a success yet, the
+//!   cluster's earlier attempts stand for this vegetable. After a failure the next force comes
+//!   from the failed attempts' force signatures ([`signature`]): the sensed engaged fraction and
+//!   force profile, bracketed above by the cluster's damages (sensed peaks), instead of a blind
+//!   +0.3 N.
 
 pub mod kmeans;
 pub mod signature;

@@ -1,23 +1,42 @@
 //! Our exploration rule (`learning.method = "signature"`): the next target force from the force
-//! signatures of a vegetable's failed attempts, instead of the paper's blind +0.3 N. It owns the
-//! rule only; it reads the evaluated attempts (what the robot sensed: F/T statistics during the
-//! stroke, the sensed engaged fraction, the camera's verdicts), never the world's truth.
+//! signatures of the failed attempts, instead of the paper's blind +0.3 N. It owns the rule only;
+//! it reads the evaluated attempts (what the robot sensed: F/T statistics during the stroke, the
+//! sensed engaged fraction, the camera's verdicts), never the world's truth (no `*_true` field).
 //!
-//! The evidence and what it implies, with the blade engaging when the normal force exceeds the
-//! (unknown) engagement force F_e and the flesh gouging above the (unknown) damage force F_dmg:
+//! The blade engages when the normal force exceeds the individual's (unknown) engagement force
+//! F_e and gouges the flesh above its (unknown) damage force F_dmg; the individuals of a stiffness
+//! cluster are alike but not equal (a narrow window, such as the eggplant's, is narrower than the
+//! spread between individuals). A damage ends a vegetable, so within one vegetable the search
+//! only ever rises from its strongest failure without damage, the reference stroke at `lo`.
+//!
+//! **First attempt on a vegetable.** The cluster's proven force ([`proven_force`]: the mean of
+//! the targets that reached the goal on the cluster, the force of its typical individual);
+//! without a success yet, the rule below over all of the cluster's attempts (its earlier
+//! vegetables stand for this one); without any evidence, the table's best action (at the start,
+//! the demonstration's calibrated first action).
+//!
+//! **After a failure**, from the reference stroke's signature (σ its sensed spread, at least
+//! [`SIGMA_FLOOR_N`]; z = [`Z_MARGIN`]):
 //! - **Partly engaged** (0 < e < 1, sensed): the stroke's normal force samples are ≈ N(F̄, σ), so
 //!   F_e ≈ F̄ + σ·Φ⁻¹(1 − e): the force quantile at the engaged fraction. The next target is
-//!   F_e + z·σ, which engages ≈ Φ(z) = 98% of the stroke (z = 2).
+//!   F_e + z·σ, which engages ≈ Φ(z) = 98% of the stroke.
 //! - **Never engaged** (e = 0): F_e is above the largest sensed force P_max of the stroke, so no
-//!   target below P_max + z·σ can engage most of a stroke: that is the next target (the least
-//!   force consistent with the evidence), at least one paper step above the last target.
-//! - **Damage** (the camera saw gouged flesh): F_dmg ≤ that attempt's P_max, so every target at
-//!   or above the damaging target is excluded; the next target bisects the bracket between the
-//!   strongest failing-too-low target and the weakest damaging one whenever the rule above would
-//!   leave it. The paper's rule only ever adds force, so after a damage it damages again.
+//!   target below P_max + z·σ can engage most of a stroke: that is the next target. But if a
+//!   peer of the cluster reached the goal at or below `lo`, this individual is only a little
+//!   tougher than one the cluster's force already engaged: the least resolvable step, lo + z·σ.
+//!   Without sensed stroke contact there is no force to read: one paper step up.
 //! - **Engaged but too little peeled** (e ≈ 1, gain below the goal): force was not the limit;
 //!   one paper step up (a deeper cut peels a wider strip).
-
+//! - **The cluster's damages** (the camera saw gouged flesh, or the F/T felt a gouge) bound it
+//!   from above ([`damage_bound_above`]): a damage says F_dmg ≤ that stroke's sensed peak, and a
+//!   target T reaches ≈ T + the reference stroke's excursion above its mean, so the bracket's
+//!   upper end `hi` is the least damaging peak less that excursion; the next target bisects
+//!   (lo, hi) whenever the rule above would reach it. Bounds at or below `lo` are ignored (a
+//!   softer individual: this one already took that force unharmed), and so are damages whose
+//!   stroke sensed no contact (gouged while touching down, at the contact force every target
+//!   applies: they say nothing about the stroke's force). A transient peak far above its target
+//!   bounds little. The paper's rule only ever adds force, so on a narrow window it overshoots.
+//!
 use lfd_core::event::AttemptEvaluated;
 use lfd_core::state::QTable;
 use lfd_core::types::FailureReason;
@@ -25,8 +44,9 @@ use lfd_core::types::FailureReason;
 /// The engaged-fraction margin: the next target engages ≈ Φ(Z) of the stroke.
 pub const Z_MARGIN: f64 = 2.0;
 
-/// The smallest force spread the rule assumes (N): the F/T noise alone is ±0.2 N (paper), ≈ 2σ.
-pub const SIGMA_FLOOR_N: f64 = 0.1;
+/// The smallest force spread the rule assumes (N). The F/T noise stays within ±0.2 N (paper
+/// §IV-D), ≈ 4σ of a Gaussian, so σ ≈ 0.05 N: a stroke's sensed spread cannot honestly be less.
+pub const SIGMA_FLOOR_N: f64 = 0.05;
 
 /// An engaged fraction at or above this counts as fully engaged.
 pub const FULLY_ENGAGED: f64 = 0.98;
@@ -36,12 +56,24 @@ pub fn damaged(h: &AttemptEvaluated) -> bool {
     h.damage_seen || h.reason == Some(FailureReason::Damage)
 }
 
-/// The lowest target among the damaging attempts (∞ without one).
-pub fn damage_bound(attempts: &[AttemptEvaluated]) -> f64 {
+/// Whether an attempt's damage bounds the damage force at its target: it damaged, and its
+/// stroke sensed contact (a gouge without sensed stroke contact happened while touching down).
+pub fn bounds_damage(h: &AttemptEvaluated) -> bool {
+    damaged(h) && h.contact_fraction > 0.0
+}
+
+/// The upper end of the bracket, as a target, for a vegetable whose strongest failure without
+/// damage is at `lo`: the least over the damaging attempts with sensed stroke contact of their
+/// sensed peak force less `excursion` (how far a stroke's force rises above its target, read
+/// from the reference stroke), counting only those above `lo` (∞ without one). A damage says
+/// F_dmg ≤ that stroke's peak; a target T reaches ≈ T + excursion, so a target at the bound
+/// risks the same damage. A peak far above its own target (a transient) bounds little.
+pub fn damage_bound_above(attempts: &[AttemptEvaluated], lo: f64, excursion: f64) -> f64 {
     attempts
         .iter()
-        .filter(|h| damaged(h))
-        .map(|h| h.target_force_n)
+        .filter(|h| bounds_damage(h))
+        .map(|h| h.max_normal_force_n.max(h.target_force_n) - excursion)
+        .filter(|hi| *hi > lo)
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -52,10 +84,32 @@ pub enum SignatureChoice {
     New(f64),
 }
 
-/// The choice for an attempt: on a vegetable's first attempt the best action of the table
-/// (ties: the newest) among those below the cluster's damage bound (a force that gouged one
-/// individual of the cluster is not exploited again), else a new action just below the bound;
-/// after a failure the force from [`next_force`].
+/// The cluster's proven force: the mean of the targets that reached the goal on the cluster's
+/// vegetables (None before any success), the force that worked for the cluster's typical
+/// individual. The Q table's best action would follow the newest individual instead: one
+/// failure (−5) outweighs two successes (+2 each), so after a tough individual needed more force
+/// its success becomes the best action and gouges the next, typical one when the window is
+/// narrow; and a tender individual's gouge at the proven force would discard the force that
+/// worked for all the others.
+pub fn proven_force(cluster: &[AttemptEvaluated]) -> Option<f64> {
+    let wins: Vec<f64> = cluster
+        .iter()
+        .filter(|h| h.goal_reached)
+        .map(|h| h.target_force_n)
+        .collect();
+    if wins.is_empty() {
+        None
+    } else {
+        Some(wins.iter().sum::<f64>() / wins.len() as f64)
+    }
+}
+
+/// The choice for an attempt. On a vegetable's first attempt: the cluster's proven force
+/// ([`proven_force`]; its action if the table has one at that force, else a new one); else the force [`next_force`] finds over all of the cluster's attempts
+/// (its earlier vegetables stand for this one); else (no evidence yet) the best action of the
+/// table, ties the newest (the demonstration's calibrated action at the start). After a failure:
+/// the force [`next_force`] finds over this vegetable's attempts, bracketed by the cluster's
+/// damages.
 pub fn choose(
     table: &QTable,
     s: u16,
@@ -63,75 +117,103 @@ pub fn choose(
     cluster: &[AttemptEvaluated],
     step_n: f64,
 ) -> SignatureChoice {
-    let hi = damage_bound(cluster);
-    let floor = step_n / 3.0;
     if vegetable.is_empty() {
+        if let Some(f) = proven_force(cluster) {
+            // Reuse the action at that force if the table has it (all successes at one force).
+            return match table
+                .actions
+                .iter()
+                .position(|x| (x.target_force_n - f).abs() < 1e-9)
+            {
+                Some(a) => SignatureChoice::Existing(a as u32),
+                None => SignatureChoice::New(f),
+            };
+        }
+        if let Some(f) = next_force(cluster, cluster, step_n) {
+            return SignatureChoice::New(f);
+        }
         let row = table.q.get(s as usize);
         let mut best: Option<(u32, f64)> = None;
-        for (a, act) in table.actions.iter().enumerate() {
-            if act.target_force_n >= hi - floor {
-                continue;
-            }
+        for a in 0..table.actions.len() {
             let q = row.and_then(|r| r.get(a)).copied().unwrap_or(0.0);
             if best.is_none_or(|(_, b)| q >= b) {
                 best = Some((a as u32, q));
             }
         }
-        return match best {
-            Some((a, _)) => SignatureChoice::Existing(a),
-            None => SignatureChoice::New((hi - step_n).max(floor)),
-        };
+        return SignatureChoice::Existing(best.map_or(0, |(a, _)| a));
     }
-    SignatureChoice::New(next_force(vegetable, hi, step_n))
+    SignatureChoice::New(next_force(vegetable, cluster, step_n).unwrap_or_else(|| {
+        // Only damaging attempts so far (the executor moves on after a damage, so this is
+        // defensive): back off one step below the weakest of them.
+        let hi = vegetable
+            .iter()
+            .filter(|h| damaged(h))
+            .map(|h| h.target_force_n)
+            .fold(f64::INFINITY, f64::min);
+        if hi.is_finite() {
+            (hi - step_n).max(step_n / 3.0)
+        } else {
+            step_n
+        }
+    }))
 }
 
-/// The next target force after the failed attempts `history` (oldest first) of one vegetable,
-/// below the damage bound `hi` (∞ without one); `step_n` is the paper's increment (the
-/// resolution under the sensor noise).
-pub fn next_force(history: &[AttemptEvaluated], hi: f64, step_n: f64) -> f64 {
+/// The next target force from the failures without damage in `evidence` (oldest first: one
+/// vegetable's attempts, or a whole cluster's for its next vegetable's first try), bracketed
+/// above by the damages in `cluster` (the cluster's attempts, oldest first); `step_n` is the
+/// paper's increment (the resolution under the sensor noise). None without such a failure.
+pub fn next_force(
+    evidence: &[AttemptEvaluated],
+    cluster: &[AttemptEvaluated],
+    step_n: f64,
+) -> Option<f64> {
     let floor = step_n / 3.0;
-    let lo = history
+    // The reference: the strongest failure without damage (ties: the latest).
+    let h = evidence
         .iter()
-        .filter(|h| !damaged(h))
-        .map(|h| h.target_force_n)
-        .fold(0.0, f64::max);
-    let hi = hi.min(damage_bound(history));
-    let Some(last) = history.last() else {
-        return step_n;
-    };
-    let sigma = |h: &AttemptEvaluated| h.std_normal_force_n.max(SIGMA_FLOOR_N);
-    // The most recent partly engaged stroke gives the quantile estimate of F_e.
-    let quantile = history.iter().rev().find(|h| {
-        h.contact_fraction > 0.0 && h.engaged_fraction > 0.0 && h.engaged_fraction < FULLY_ENGAGED
-    });
-    let mut candidate = if let Some(h) = quantile {
-        let fe = h.mean_normal_force_n + sigma(h) * inverse_normal_cdf(1.0 - h.engaged_fraction);
-        fe + Z_MARGIN * sigma(h)
-    } else if !damaged(last) && last.engaged_fraction >= FULLY_ENGAGED {
-        // Engaged all along yet short of the goal gain: force was not what limited it.
-        last.target_force_n + step_n
+        .filter(|h| !damaged(h) && !h.goal_reached)
+        .fold(None::<&AttemptEvaluated>, |best, h| match best {
+            Some(b) if b.target_force_n > h.target_force_n => Some(b),
+            _ => Some(h),
+        })?;
+    let lo = h.target_force_n;
+    let sensed = h.contact_fraction > 0.0;
+    let excursion = if sensed {
+        (h.max_normal_force_n - h.mean_normal_force_n).max(0.0)
     } else {
-        // Never engaged (or damaged without a partial stroke): F_e > every sensed force so far.
-        let pmax = history
-            .iter()
-            .filter(|h| !damaged(h))
-            .map(|h| h.max_normal_force_n + Z_MARGIN * sigma(h))
-            .fold(0.0, f64::max);
-        pmax.max(lo + step_n)
+        0.0
+    };
+    let hi = damage_bound_above(cluster, lo, excursion);
+    let sigma = h.std_normal_force_n.max(SIGMA_FLOOR_N);
+    // A peer of the cluster reached the goal at or below `lo`: this individual is only a little
+    // tougher than one the cluster's force already engaged.
+    let peer_engaged = cluster
+        .iter()
+        .any(|p| p.goal_reached && p.target_force_n <= lo);
+    let mut candidate = if !sensed {
+        // No sensed stroke force to read.
+        lo + step_n
+    } else if h.engaged_fraction > 0.0 && h.engaged_fraction < FULLY_ENGAGED {
+        let fe = h.mean_normal_force_n + sigma * inverse_normal_cdf(1.0 - h.engaged_fraction);
+        fe + Z_MARGIN * sigma
+    } else if h.engaged_fraction >= FULLY_ENGAGED {
+        // Engaged all along yet short of the goal gain: force was not what limited it.
+        lo + step_n
+    } else if peer_engaged {
+        // Never engaged at a force that engaged a peer: the least resolvable step up.
+        lo + Z_MARGIN * sigma
+    } else {
+        // Never engaged: F_e > every force sensed in the stroke.
+        h.max_normal_force_n + Z_MARGIN * sigma
     };
     if candidate <= lo {
         candidate = lo + floor;
     }
     if candidate >= hi - floor {
-        // Inside the bracket (lo, hi): bisect. Without a failing-too-low attempt below the
-        // damage, back off by the damaging target's spread.
-        candidate = if lo > 0.0 {
-            0.5 * (lo + hi)
-        } else {
-            (hi - Z_MARGIN * sigma(last)).max(0.5 * hi)
-        };
+        // Inside the bracket (lo, hi): bisect.
+        candidate = 0.5 * (lo + hi);
     }
-    candidate.max(floor)
+    Some(candidate.max(floor))
 }
 
 /// Φ⁻¹(p) for p in (0, 1) (Acklam's rational approximation, relative error < 1.2·10⁻⁹); clamps
@@ -186,6 +268,8 @@ pub fn inverse_normal_cdf(p: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use lfd_core::event::ActionAdded;
+    use lfd_core::types::Skill;
 
     fn failed(target: f64, mean: f64, max: f64, engaged: f64, damage: bool) -> AttemptEvaluated {
         AttemptEvaluated {
@@ -219,6 +303,38 @@ mod tests {
         }
     }
 
+    fn success(target: f64, action: u32) -> AttemptEvaluated {
+        AttemptEvaluated {
+            action,
+            goal_reached: true,
+            goal_reached_true: true,
+            reward: 2.0,
+            reason: None,
+            peeled_fraction_gained: 0.15,
+            ..failed(target, target, target + 0.2, 1.0, false)
+        }
+    }
+
+    fn table(forces: &[f64]) -> QTable {
+        QTable {
+            actions: forces
+                .iter()
+                .enumerate()
+                .map(|(i, f)| ActionAdded {
+                    cluster: 0,
+                    skill: Skill::MoveWithContact,
+                    action: i as u32,
+                    target_force_n: *f,
+                })
+                .collect(),
+            q: vec![vec![0.0; forces.len()]; 3],
+        }
+    }
+
+    fn next(evidence: &[AttemptEvaluated], cluster: &[AttemptEvaluated]) -> f64 {
+        next_force(evidence, cluster, 0.3).expect("a failure without damage")
+    }
+
     #[test]
     fn inverse_cdf_matches_known_quantiles() {
         assert!(inverse_normal_cdf(0.5).abs() < 1e-9);
@@ -228,24 +344,110 @@ mod tests {
 
     #[test]
     fn never_engaged_jumps_past_the_largest_sensed_force() {
-        let f = next_force(&[failed(0.5, 0.5, 0.85, 0.0, false)], f64::INFINITY, 0.3);
+        let h = [failed(0.5, 0.5, 0.85, 0.0, false)];
+        let f = next(&h, &h);
         assert!((f - 1.05).abs() < 1e-12, "{f}");
+    }
+
+    #[test]
+    fn the_sensed_spread_is_floored_at_the_noise() {
+        let mut h = failed(0.5, 0.5, 0.7, 0.0, false);
+        h.std_normal_force_n = 0.01;
+        let f = next(&[h.clone()], &[h]);
+        assert!((f - (0.7 + Z_MARGIN * SIGMA_FLOOR_N)).abs() < 1e-12, "{f}");
     }
 
     #[test]
     fn partial_engagement_targets_the_quantile_plus_margin() {
         // Half engaged at a mean of 1.0 N: F_e ≈ 1.0, next ≈ 1.0 + 2·0.1.
-        let f = next_force(&[failed(1.0, 1.0, 1.35, 0.5, false)], f64::INFINITY, 0.3);
+        let h = [failed(1.0, 1.0, 1.35, 0.5, false)];
+        let f = next(&h, &h);
         assert!((f - 1.2).abs() < 1e-9, "{f}");
     }
 
     #[test]
-    fn damage_bisects_the_bracket() {
-        let h = [
-            failed(1.0, 1.0, 1.3, 0.0, false),
-            failed(2.0, 2.0, 2.3, 1.0, true),
+    fn never_engaged_where_a_peer_succeeded_takes_the_least_resolvable_step() {
+        let own = failed(0.8, 0.8, 1.1, 0.0, false);
+        let alone = next(std::slice::from_ref(&own), std::slice::from_ref(&own));
+        assert!((alone - 1.3).abs() < 1e-12, "{alone}");
+        let cluster = [success(0.8, 1), own.clone()];
+        let f = next(&[own], &cluster);
+        assert!((f - 1.0).abs() < 1e-12, "{f}");
+    }
+
+    #[test]
+    fn a_cluster_damage_above_lo_bisects_the_bracket() {
+        // Reference 1.0 N (peak 1.3: excursion 0.3), candidate 1.5; a peer gouged with a peak
+        // of 1.8 N, so hi = 1.8 − 0.3 = 1.5 and the next target bisects (1.0, 1.5).
+        let own = failed(1.0, 1.0, 1.3, 0.0, false);
+        let cluster = [failed(1.5, 1.5, 1.8, 1.0, true), own.clone()];
+        let f = next(&[own], &cluster);
+        assert!((f - 1.25).abs() < 1e-12, "{f}");
+    }
+
+    #[test]
+    fn damages_that_bound_nothing_here_are_ignored() {
+        let own = failed(1.0, 1.0, 1.3, 0.0, false);
+        // A softer individual gouged below lo; one gouged while touching down (no stroke
+        // contact); one gouged by a transient peak far above its target.
+        let mut touch_down = failed(1.2, 0.0, 0.0, 0.0, true);
+        touch_down.contact_fraction = 0.0;
+        let cluster = [
+            failed(0.6, 0.6, 0.9, 1.0, true),
+            touch_down,
+            failed(1.2, 1.2, 5.0, 1.0, true),
+            own.clone(),
         ];
-        let f = next_force(&h, f64::INFINITY, 0.3);
+        let f = next(&[own], &cluster);
         assert!((f - 1.5).abs() < 1e-12, "{f}");
+    }
+
+    #[test]
+    fn without_a_failure_there_is_no_evidence() {
+        assert_eq!(next_force(&[], &[], 0.3), None);
+        let cluster = [success(0.8, 1), failed(1.1, 1.1, 1.3, 1.0, true)];
+        assert_eq!(next_force(&cluster, &cluster, 0.3), None);
+    }
+
+    #[test]
+    fn first_try_exploits_the_mean_of_the_clusters_successes() {
+        let t = table(&[0.5, 0.8, 1.0]);
+        let one = [failed(0.5, 0.5, 0.7, 0.0, false), success(0.8, 1)];
+        assert_eq!(choose(&t, 0, &[], &one, 0.3), SignatureChoice::Existing(1));
+        // A tough individual needed 1.0 N and a tender one gouged at 0.8: the typical force
+        // is between the successes, not the newest one, and the gouge does not discard it.
+        let two = [
+            success(0.8, 1),
+            failed(0.8, 0.8, 1.0, 0.4, false),
+            success(1.0, 2),
+            failed(0.8, 0.8, 1.0, 1.0, true),
+        ];
+        match choose(&t, 0, &[], &two, 0.3) {
+            SignatureChoice::New(f) => assert!((f - 0.9).abs() < 1e-12, "{f}"),
+            c => panic!("{c:?}"),
+        }
+    }
+
+    #[test]
+    fn first_try_without_a_success_uses_the_clusters_evidence() {
+        let t = table(&[0.5]);
+        assert_eq!(choose(&t, 0, &[], &[], 0.3), SignatureChoice::Existing(0));
+        let cluster = [failed(0.5, 0.5, 0.7, 0.0, false)];
+        match choose(&t, 0, &[], &cluster, 0.3) {
+            SignatureChoice::New(f) => assert!((f - 0.9).abs() < 1e-12, "{f}"),
+            c => panic!("{c:?}"),
+        }
+    }
+
+    #[test]
+    fn after_a_failure_the_vegetables_own_signature_decides() {
+        let t = table(&[0.5, 0.8]);
+        let own = [failed(0.8, 0.8, 1.0, 0.0, false)];
+        // The cluster's success at 0.8 N is a peer's: a small step, not the proven force.
+        let cluster = [success(0.8, 1), own[0].clone()];
+        match choose(&t, 0, &own, &cluster, 0.3) {
+            SignatureChoice::New(f) => assert!((f - 1.0).abs() < 1e-12, "{f}"),
+            c => panic!("{c:?}"),
+        }
     }
 }
