@@ -354,6 +354,20 @@ struct StrokeInputs<'s> {
     strip: usize,
 }
 
+impl StrokeInputs<'_> {
+    fn stroke(&self, wm: &WorldModel, state: &State) -> Option<Stroke> {
+        plan::stroke(
+            wm,
+            state,
+            self.object,
+            &self.position_m,
+            self.seg,
+            self.rate_hz,
+            self.strip,
+        )
+    }
+}
+
 fn stroke_inputs<'s>(
     model: &Model,
     state: &'s State,
@@ -400,16 +414,7 @@ pub fn stroke_of(
     object: Option<ObjectId>,
     anchor: Option<&AnchorEstimate>,
 ) -> Option<Stroke> {
-    let i = stroke_inputs(model, state, object, anchor)?;
-    plan::stroke(
-        wm,
-        state,
-        i.object,
-        &i.position_m,
-        i.seg,
-        i.rate_hz,
-        i.strip,
-    )
+    stroke_inputs(model, state, object, anchor)?.stroke(wm, state)
 }
 
 /// [`stroke_of`] through the run's memo.
@@ -422,17 +427,7 @@ fn stroke_memo(
     anchor: Option<&AnchorEstimate>,
 ) -> Option<Arc<Stroke>> {
     let i = stroke_inputs(model, state, object, anchor)?;
-    scratch.stroke(i.key, || {
-        plan::stroke(
-            wm,
-            state,
-            i.object,
-            &i.position_m,
-            i.seg,
-            i.rate_hz,
-            i.strip,
-        )
-    })
+    scratch.stroke(i.key, || i.stroke(wm, state))
 }
 
 /// The object a policy step acts on during an attempt on `vegetable`: the policy's task object
