@@ -2,7 +2,7 @@
 //! files: every scenario of `scenarios/` and the object database (scenario target, first byte
 //! 0 = scenario, 1 = database), the recorded demonstration and a short cut of it (CSV target),
 //! and small real logs written by lfd-log's own `Recorder` from its test run generator (log
-//! target): one as written (zstd, CRCs), and the same records rewritten uncompressed with the
+//! target): one as written (LZ4 chunks, CRCs), and the same records rewritten uncompressed with the
 //! CRCs left out, so that mutations reach the records and the bincode payloads instead of
 //! failing the chunk's decompression or CRC. Run from the repository root:
 //! `cargo +nightly run --manifest-path fuzz/Cargo.toml --example seeds`.

@@ -3,7 +3,7 @@
 //!   to a raw `IndexedReader` pass over the same bytes in the same run (target: ≥ 70% of raw);
 //! - seek: `replay_until` the last attempt of a log and of a log 10× longer (target: the longer
 //!   within 1.5× of the shorter), opened from the file each time as `replay --until` does;
-//! - write: events per second through the `Recorder` (reduce + encode + zstd + policy).
+//! - write: events per second through the `Recorder` (reduce + encode + LZ4 + policy).
 //!
 //! The logs are synthetic runs (lfd-log's testkit) written to a temporary directory.
 //! `LFD_BENCH_SECONDS` sets the sim seconds of the shorter log (default 60).

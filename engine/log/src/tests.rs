@@ -189,9 +189,9 @@ fn write_options_and_layout_are_pinned() {
             op::CHUNK
         ]
     );
-    // Every chunk is zstd, indexed, and holds messages (no empty chunk).
+    // Every chunk is LZ4, indexed, and holds messages (no empty chunk).
     for c in &summary.chunk_indexes {
-        assert_eq!(c.compression, "zstd");
+        assert_eq!(c.compression, "lz4");
         assert!(
             !c.message_index_offsets.is_empty(),
             "chunk at {} has no message index",

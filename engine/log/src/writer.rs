@@ -4,7 +4,7 @@
 //! and when to flush, decided from the events alone so a resumed run writes the same bytes).
 //! It never decides anything about the run itself and never reads a log.
 //!
-//! The bytes are a function of the events: zstd runs single-threaded
+//! The bytes are a function of the events: the chunk compressor (LZ4) runs single-threaded
 //! (`compression_threads(0)`: worker threads change the compressed bytes), the header's library
 //! string carries no version, all times are sim time, attachments have time 0.
 
@@ -29,10 +29,12 @@ pub const CHUNK_SIZE_BYTES: u64 = 1024 * 1024;
 pub const LIBRARY: &str = "lfd-log";
 /// Message and schema encoding of every channel.
 pub const ENCODING: &str = "bincode";
-/// zstd level, named so it cannot drift with the library. 1, not zstd's default 3: on our
-/// payloads level 1 compresses 1.9× faster (247 vs 129 MB/s) for 1.3% more bytes, and the
-/// writer thread is the run's bottleneck (BENCHMARKS.md).
-pub const ZSTD_LEVEL: u32 = 1;
+/// Chunk compression level, named so it cannot drift with the library. Chunks are LZ4 (a
+/// standard MCAP compression that Foxglove, the `mcap` CLI and the official readers decode), not
+/// zstd as DESIGN §4 first said: on our barely compressible float payloads LZ4 needs 32% fewer
+/// instructions on the writer thread than zstd level 1 for 11% more bytes, and the writer thread
+/// was the run's bottleneck (BENCHMARKS.md). Levels below 3 are LZ4's fast mode.
+pub const COMPRESSION_LEVEL: u32 = 1;
 
 /// The source roles, in [`Sources::files`] order; `lfd.run` maps `source.<role>` to the path.
 pub(crate) const ROLES: [&str; 5] = ["scenario", "database", "robot", "skills", "demo_csv"];
@@ -44,8 +46,8 @@ pub fn write_options() -> mcap::WriteOptions {
         .library(LIBRARY)
         .use_chunks(true)
         .chunk_size(Some(CHUNK_SIZE_BYTES))
-        .compression(Some(mcap::Compression::Zstd))
-        .compression_level(ZSTD_LEVEL)
+        .compression(Some(mcap::Compression::Lz4))
+        .compression_level(COMPRESSION_LEVEL)
         .compression_threads(0)
         .disable_seeking(false)
         .emit_statistics(true)
@@ -98,7 +100,7 @@ fn channel_index(channel: Channel) -> usize {
     Channel::ALL.iter().position(|c| *c == channel).unwrap_or(0)
 }
 
-/// How a [`LogWriter`] runs the MCAP writer (and its zstd compression).
+/// How a [`LogWriter`] runs the MCAP writer (and its chunk compression).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Threading {
     /// On the caller's thread.

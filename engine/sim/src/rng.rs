@@ -5,6 +5,7 @@
 
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
+use std::cell::RefCell;
 
 /// The purpose of a stream; the value is the ChaCha stream id.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -21,15 +22,41 @@ pub enum Stream {
 #[derive(Debug, Clone)]
 pub struct StreamRng {
     rng: ChaCha8Rng,
+    seed: u64,
+}
+
+thread_local! {
+    /// The last stream dropped on this thread, with its run seed: the sensor stream is reopened
+    /// every tick at the position the previous tick left it, and seeding plus repositioning
+    /// (which computes a block) was ≈ 2% of the simulation thread. Scratch, not State: a hit is
+    /// only taken at the exact (seed, stream, word position) asked for, where a ChaCha stream's
+    /// output is fully determined, so it returns the numbers a fresh stream would.
+    static LAST: RefCell<Option<(u64, ChaCha8Rng)>> = const { RefCell::new(None) };
 }
 
 impl StreamRng {
     /// The stream `stream` of run `seed`, at `word_pos`.
     pub fn at(seed: u64, stream: Stream, word_pos: u128) -> StreamRng {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        rng.set_stream(stream as u64);
-        rng.set_word_pos(word_pos);
-        StreamRng { rng }
+        let reused = LAST.with_borrow_mut(|last| match last.take() {
+            Some((s, rng))
+                if s == seed
+                    && rng.get_stream() == stream as u64
+                    && rng.get_word_pos() == word_pos =>
+            {
+                Some(rng)
+            }
+            other => {
+                *last = other;
+                None
+            }
+        });
+        let rng = reused.unwrap_or_else(|| {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            rng.set_stream(stream as u64);
+            rng.set_word_pos(word_pos);
+            rng
+        });
+        StreamRng { rng, seed }
     }
 
     /// The position to store in the event that used the stream.
@@ -78,6 +105,17 @@ impl StreamRng {
     }
 }
 
+impl Drop for StreamRng {
+    fn drop(&mut self) {
+        // During thread teardown the memo may be gone already; nothing is lost without it.
+        let _ = LAST.try_with(|last| {
+            if let Ok(mut last) = last.try_borrow_mut() {
+                *last = Some((self.seed, self.rng.clone()));
+            }
+        });
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,6 +128,37 @@ mod tests {
         let next = a.uniform();
         let mut b = StreamRng::at(7, Stream::Sensor, pos);
         assert_eq!(b.uniform().to_bits(), next.to_bits());
+    }
+
+    fn fresh(seed: u64, stream: Stream, pos: u128) -> ChaCha8Rng {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        rng.set_stream(stream as u64);
+        rng.set_word_pos(pos);
+        rng
+    }
+
+    #[test]
+    fn a_reopened_stream_draws_what_a_fresh_one_draws() {
+        let mut pos = 5;
+        for (seed, stream) in [
+            (7, Stream::Sensor),
+            (7, Stream::Sensor),
+            (8, Stream::Sensor),
+        ]
+        .into_iter()
+        .chain([
+            (8, Stream::Explore),
+            (8, Stream::Explore),
+            (7, Stream::Sensor),
+        ]) {
+            let mut r = StreamRng::at(seed, stream, pos);
+            let mut f = fresh(seed, stream, pos);
+            for _ in 0..3 {
+                assert_eq!(r.rng.next_u64(), f.next_u64(), "seed {seed} pos {pos}");
+            }
+            pos = r.word_pos();
+            // `r` drops here and becomes the memo the next iteration may reuse.
+        }
     }
 
     #[test]

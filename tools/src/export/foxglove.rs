@@ -21,7 +21,7 @@
 //! of the object database; the arm's links as cylinders between joint origins (diameter
 //! [`LINK_DIAMETER_M`], an estimate of Baxter's link size); the hand as the world's hand
 //! cylinder. This module only reads the log and writes the export; the output's bytes are a
-//! function of the log (single-threaded zstd, sim-time stamps only).
+//! function of the log (single-threaded chunk compression, sim-time stamps only).
 
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};

@@ -272,12 +272,16 @@ impl JointGeom {
         }
     }
 
-    /// `rot · Rot(axis, q)` as quaternions (half-angle libm sin/cos); on a z axis the product
-    /// with `(cos q/2, 0, 0, sin q/2)` written out (8 multiplications instead of 16).
+    /// `rot · Rot(axis, q)` as quaternions, from `(s, c) = sincos(q/2)`; on a z axis the
+    /// product with `(cos q/2, 0, 0, sin q/2)` written out (8 multiplications instead of 16).
     #[inline(always)]
-    pub fn rotate_by_joint(&self, rot: &UnitQuaternion<f64>, q: f64) -> UnitQuaternion<f64> {
+    pub fn rotate_by_joint(
+        &self,
+        rot: &UnitQuaternion<f64>,
+        s: f64,
+        c: f64,
+    ) -> UnitQuaternion<f64> {
         if self.axis_z {
-            let (s, c) = libm::sincos(0.5 * q);
             let (w, x, y, z) = (rot.w, rot.i, rot.j, rot.k);
             UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
                 w * c - z * s,
@@ -286,14 +290,14 @@ impl JointGeom {
                 z * c + w * s,
             ))
         } else {
-            rot * self.joint_quaternion(q)
+            rot * self.joint_quaternion(s, c)
         }
     }
 
-    /// The rotation matrix of the joint at angle `q`: `Rot(axis, q)` (Rodrigues, libm sin/cos).
+    /// The rotation matrix of the joint at angle `q`: `Rot(axis, q)` (Rodrigues), from
+    /// `(s, c) = sincos(q)`.
     #[inline]
-    pub fn joint_rotation(&self, q: f64) -> Matrix3<f64> {
-        let (s, c) = libm::sincos(q);
+    pub fn joint_rotation(&self, s: f64, c: f64) -> Matrix3<f64> {
         let k = &self.axis;
         let t = 1.0 - c;
         Matrix3::new(
@@ -309,15 +313,14 @@ impl JointGeom {
         )
     }
 
-    /// The Plücker transform from the parent body frame to this joint's body frame at angle `q`:
-    /// `E = Rot(axis, q)ᵀ R_oᵀ`, `r = p_o`.
+    /// The Plücker transform from the parent body frame to this joint's body frame at angle `q`
+    /// (given `(s, c) = sincos(q)`): `E = Rot(axis, q)ᵀ R_oᵀ`, `r = p_o`.
     /// On a z axis `Rot(z, q)ᵀ` only mixes the first two rows of `R_oᵀ` (12 multiplications
     /// instead of Rodrigues plus a 3×3 product; the general formula's `c + (1 − c)` on the
     /// diagonal, which can round to 1 − 2⁻⁵³, is exactly 1 here).
     #[inline]
-    pub fn xform(&self, q: f64) -> Xform {
+    pub fn xform(&self, s: f64, c: f64) -> Xform {
         if self.axis_z {
-            let (s, c) = libm::sincos(q);
             let o = &self.origin_rot_t;
             Xform {
                 e: Matrix3::new(
@@ -334,7 +337,7 @@ impl JointGeom {
                 r: self.origin_pos,
             }
         } else {
-            let rj = self.joint_rotation(q);
+            let rj = self.joint_rotation(s, c);
             Xform {
                 e: rj.tr_mul(&self.origin_rot_t),
                 r: self.origin_pos,
@@ -342,10 +345,9 @@ impl JointGeom {
         }
     }
 
-    /// The joint rotation as a unit quaternion (half-angle libm sin/cos).
+    /// The joint rotation as a unit quaternion, from `(s, c) = sincos(q/2)`.
     #[inline]
-    pub fn joint_quaternion(&self, q: f64) -> UnitQuaternion<f64> {
-        let (s, c) = libm::sincos(0.5 * q);
+    pub fn joint_quaternion(&self, s: f64, c: f64) -> UnitQuaternion<f64> {
         UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(
             c,
             s * self.axis.x,
@@ -1016,7 +1018,8 @@ impl ArmModel {
     /// The Plücker transforms parent body → body `i` at `q` (root → body 0 for `i = 0`).
     #[inline]
     pub(crate) fn xforms(&self, q: &[f64; DOF]) -> [Xform; DOF] {
-        core::array::from_fn(|i| self.joints[i].xform(q[i]))
+        let t = super::trig::full(q);
+        core::array::from_fn(|i| self.joints[i].xform(t.sin[i], t.cos[i]))
     }
 
     /// The total moving mass (kg).

@@ -17,10 +17,11 @@ impl ArmModel {
     pub fn fk_all(&self, q: &[f64; DOF]) -> [Isometry3<f64>; DOF] {
         let mut out = [Isometry3::identity(); DOF];
         let mut parent = Isometry3::identity();
+        let t = super::trig::half(q);
         for (i, pose) in out.iter_mut().enumerate() {
             let j = &self.joints[i];
             let mut p = parent * j.origin;
-            p.rotation = j.rotate_by_joint(&p.rotation, q[i]);
+            p.rotation = j.rotate_by_joint(&p.rotation, t.sin[i], t.cos[i]);
             *pose = p;
             parent = p;
         }

@@ -29,6 +29,7 @@ pub mod integrator;
 pub mod kinematics;
 pub mod rnea;
 pub mod spatial;
+mod trig;
 
 pub use chain::{ArmError, ArmModel, JointParams, JointSpring, DOF, GRAVITY};
 pub use integrator::{step, ArmState, StepResult, BAXTER_S1_OFFLOAD_STIFFNESS};

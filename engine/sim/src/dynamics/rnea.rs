@@ -93,6 +93,34 @@ impl ArmModel {
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
         rnea_impl(self, q, &[0.0; DOF], &[0.0; DOF], None)
     }
+
+    /// `M(q)·q̈ + g(q)` (N·m): inverse dynamics at rest, without forming `M` (a controller's
+    /// inertia-scaled PD plus gravity compensation in one pass, ≈ 40% of a CRBA and an RNEA).
+    /// The velocity terms of [`ArmModel::rnea`] are left out, not multiplied by zero.
+    pub fn inertia_gravity_torque(&self, q: &[f64; DOF], qdd: &[f64; DOF]) -> [f64; DOF] {
+        let x = self.xforms(q);
+        let mut f = [Force::ZERO; DOF];
+        let mut a = Motion::new(nalgebra::Vector3::zeros(), -self.gravity);
+        for i in 0..DOF {
+            let j = &self.joints[i];
+            a = x[i].apply_motion(&a);
+            if j.axis_z {
+                a.ang.z += qdd[i];
+            } else {
+                a = a.add_scaled(&Motion::new(j.axis, nalgebra::Vector3::zeros()), qdd[i]);
+            }
+            f[i] = self.bodies[i].mul_motion(&a);
+        }
+        let mut tau = [0.0; DOF];
+        for i in (0..DOF).rev() {
+            tau[i] = self.joints[i].axis_dot(&f[i].ang);
+            if i > 0 {
+                let up = x[i].transpose_apply_force(&f[i]);
+                f[i - 1] = f[i - 1].add(&up);
+            }
+        }
+        tau
+    }
 }
 
 #[cfg(test)]
@@ -130,6 +158,37 @@ mod tests {
             for i in 0..DOF {
                 assert!((t0[i] - jt[i] - t1[i]).abs() < 1e-10, "joint {i}");
             }
+        }
+    }
+
+    #[test]
+    fn inertia_gravity_torque_is_rnea_at_rest_and_m_qdd_plus_g() {
+        // Both axis formulas: Baxter's z axes and the general path.
+        for m in [baxter(), baxter().with_general_axis_formulas()] {
+            let mut rng = Lcg::new(5);
+            for _ in 0..20 {
+                let (q, qdd) = (rng.q(&m), rng.vec(3.0));
+                let t = m.inertia_gravity_torque(&q, &qdd);
+                // The same recursion without the velocity terms: the same numbers (the left-out
+                // terms add exact zeros), up to the sign of a zero.
+                let r = m.rnea(&q, &[0.0; DOF], &qdd);
+                for i in 0..DOF {
+                    assert!(t[i] == r[i], "joint {i}: {} vs {}", t[i], r[i]);
+                }
+                let mq = m.mass_matrix(&q) * nalgebra::SVector::<f64, DOF>::from(qdd);
+                let g = m.gravity(&q);
+                for i in 0..DOF {
+                    let want = mq[i] + g[i];
+                    assert!(
+                        (t[i] - want).abs() < 1e-11 * (1.0 + want.abs()),
+                        "joint {i}"
+                    );
+                }
+            }
+            assert_eq!(
+                m.inertia_gravity_torque(&[0.3; DOF], &[0.0; DOF]),
+                m.gravity(&[0.3; DOF])
+            );
         }
     }
 

@@ -1,8 +1,9 @@
 //! The control arithmetic the skills share: the low-pass filter on the feedback error, the
 //! orientation error, one damped-least-squares IK step with a posture task in the null space,
-//! and the joint-level tracking torque with gravity compensation. Pure functions of their
-//! arguments on fixed-size nalgebra types (DESIGN §6); no State, no world, no memory (the caller
-//! keeps the filtered values and set-points in `SkillCommanded`, so they live in State).
+//! and the joint-level tracking acceleration (the torque is `world::inertia_hold_torque` of it).
+//! Pure functions of their arguments on fixed-size nalgebra types (DESIGN §6); no State, no
+//! world, no memory (the caller keeps the filtered values and set-points in `SkillCommanded`,
+//! so they live in State).
 
 use nalgebra::{Matrix6, SMatrix, SVector, UnitQuaternion, Vector3, Vector6};
 
@@ -11,7 +12,6 @@ use lfd_core::types::{Joints, DOF};
 /// The 6×7 geometric Jacobian (linear rows first).
 pub type Jac = SMatrix<f64, 6, DOF>;
 type Vec7 = SVector<f64, DOF>;
-type Mat7 = SMatrix<f64, DOF, DOF>;
 
 /// One step of the first-order low-pass `y ← y + dt/(τ + dt)·(x − y)` (the backward-Euler
 /// discretisation: stable for every τ ≥ 0; τ = 0 passes x through).
@@ -115,20 +115,12 @@ pub fn ik_solve(
     (q, ok)
 }
 
-/// The joint tracking torque `τ = M(q)·(Ω²·e + 2ζΩ·ė) + g(q)`: a PD whose bandwidth Ω = diag(ωᵢ)
-/// is set per joint (the mass matrix scales the gains and decouples the joints), plus gravity
-/// compensation.
-pub fn joint_tracking_torque(
-    mass: &Mat7,
-    e: &Joints,
-    e_dot: &Joints,
-    omega: &Joints,
-    zeta: f64,
-    g: &Joints,
-) -> Joints {
-    let acc = Vec7::from_fn(|i, _| omega[i] * omega[i] * e[i] + 2.0 * zeta * omega[i] * e_dot[i]);
-    let t = mass * acc;
-    core::array::from_fn(|i| t[i] + g[i])
+/// The joint tracking acceleration `Ω²·e + 2ζΩ·ė` of a PD whose bandwidth Ω = diag(ωᵢ) is set
+/// per joint. The torque is `M(q)` times it plus gravity compensation (the mass matrix scales
+/// the gains and decouples the joints): `world::inertia_hold_torque` computes that in one
+/// inverse-dynamics pass.
+pub fn joint_tracking_accel(e: &Joints, e_dot: &Joints, omega: &Joints, zeta: f64) -> Joints {
+    core::array::from_fn(|i| omega[i] * omega[i] * e[i] + 2.0 * zeta * omega[i] * e_dot[i])
 }
 
 /// Eq. (2)'s `K1·(f + K2·ḟ)` with the joint gain `K1 = Jᵀ·K·J` that an isotropic Cartesian

@@ -64,11 +64,11 @@ use lfd_core::{Model, State};
 
 use crate::world::sensors::payload_wrench_at_rest;
 use crate::world::{
-    hold_torque, tool_in_world, tool_pose_and_jacobian, ToolJacobian, WorldModel, DT_S,
+    inertia_hold_torque, tool_in_world, tool_pose_and_jacobian, ToolJacobian, WorldModel, DT_S,
     FINGER_MAX_RAD,
 };
 use control::{
-    cartesian_stiffness_torque, clamp_norm, dls_step, force_torque, joint_tracking_torque, lowpass,
+    cartesian_stiffness_torque, clamp_norm, dls_step, force_torque, joint_tracking_accel, lowpass,
     orientation_error, point_velocity,
 };
 use plan::Stroke;
@@ -1036,6 +1036,42 @@ pub fn command(
     Some(command_in(&ctx))
 }
 
+/// One damped-least-squares step of the joint set-point `qd_prev` towards the tool pose
+/// (`x_next`, `orient`), with the posture task (home, and away from joint limits) in the null
+/// space and the step bounded by the slowest joint's velocity limit.
+fn dls_towards(
+    ctx: &Ctx<'_>,
+    qd_prev: &Joints,
+    x_next: &Vector3<f64>,
+    orient: &UnitQuaternion<f64>,
+) -> Joints {
+    let (wm, held) = (ctx.wm, ctx.held);
+    let (tool_d, jac_d) = tool_pose_and_jacobian(wm, held, qd_prev);
+    let pos_err = x_next - tool_d.translation.vector;
+    let rot_err = orientation_error(orient, &tool_d.rotation) * ORIENT_RATE_PER_TICK;
+    let e6 = Vector6::new(
+        pos_err.x, pos_err.y, pos_err.z, rot_err.x, rot_err.y, rot_err.z,
+    );
+    let home = ctx.model.spec.execution.home_q;
+    let params = wm.arm(held).joint_params();
+    // Posture in the null space: towards home, and away from a joint limit inside the last
+    // LIMIT_ZONE_RAD (the task may still need the joint there; the null space only helps).
+    let posture: Joints = core::array::from_fn(|i| {
+        let (lo, hi) = (params[i].lower, params[i].upper);
+        let push = (LIMIT_ZONE_RAD - (qd_prev[i] - lo)).max(0.0)
+            - (LIMIT_ZONE_RAD - (hi - qd_prev[i])).max(0.0);
+        home[i] - qd_prev[i] + LIMIT_REPULSION * push
+    });
+    let max_step = params
+        .iter()
+        .map(|j| j.velocity)
+        .fold(f64::INFINITY, f64::min)
+        .min(4.0)
+        * IK_SPEED_FRACTION
+        * DT_S;
+    dls_step(&jac_d, &e6, DLS_LAMBDA, &posture, POSTURE_GAIN, max_step)
+}
+
 fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
     let (wm, state) = (ctx.wm, ctx.state);
     let held = ctx.held;
@@ -1166,31 +1202,10 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
     };
     let x_next = p + clamp_norm(x_next - p, MAX_LEAD_M);
 
-    // One DLS step on the joint set-point.
+    // One step on the joint set-point: the min-jerk profile of a joint transfer, or one DLS
+    // step towards x_next (the set-point's kinematics are only needed for the latter).
     let qd_prev = prev.map_or(q, |c| c.desired_q);
-    let (tool_d, jac_d) = tool_pose_and_jacobian(wm, held, &qd_prev);
-    let pos_err = x_next - tool_d.translation.vector;
-    let rot_err = orientation_error(&orient, &tool_d.rotation) * ORIENT_RATE_PER_TICK;
-    let e6 = Vector6::new(
-        pos_err.x, pos_err.y, pos_err.z, rot_err.x, rot_err.y, rot_err.z,
-    );
-    let home = ctx.model.spec.execution.home_q;
     let params = wm.arm(held).joint_params();
-    // Posture in the null space: towards home, and away from a joint limit inside the last
-    // LIMIT_ZONE_RAD (the task may still need the joint there; the null space only helps).
-    let posture: Joints = core::array::from_fn(|i| {
-        let (lo, hi) = (params[i].lower, params[i].upper);
-        let push = (LIMIT_ZONE_RAD - (qd_prev[i] - lo)).max(0.0)
-            - (LIMIT_ZONE_RAD - (hi - qd_prev[i])).max(0.0);
-        home[i] - qd_prev[i] + LIMIT_REPULSION * push
-    });
-    let max_step = params
-        .iter()
-        .map(|j| j.velocity)
-        .fold(f64::INFINITY, f64::min)
-        .min(4.0)
-        * IK_SPEED_FRACTION
-        * DT_S;
     let dq = if let Law::Joint {
         from,
         to,
@@ -1205,7 +1220,7 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
         });
         core::array::from_fn(|i| from[i] + (to[i] - from[i]) * u - qd_prev[i])
     } else {
-        dls_step(&jac_d, &e6, DLS_LAMBDA, &posture, POSTURE_GAIN, max_step)
+        dls_towards(ctx, &qd_prev, &x_next, &orient)
     };
     let desired_q: Joints = core::array::from_fn(|i| {
         let v = qd_prev[i] + dq[i];
@@ -1216,8 +1231,14 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
     });
 
     // Torque.
-    let mass = wm.arm(held).mass_matrix(&q);
-    let hold = hold_torque(wm, held, &q);
+    let tracking = |e: &Joints, e_dot: &Joints, omega: &Joints| {
+        inertia_hold_torque(
+            wm,
+            held,
+            &q,
+            &joint_tracking_accel(e, e_dot, omega, JOINT_ZETA),
+        )
+    };
     let e_q: Joints = core::array::from_fn(|i| desired_q[i] - q[i]);
     // Eq. (2) for the contact laws; move to contact is eq. (1) on the force error (its set-point
     // moves; no force is fed forward, so the contact force is the one the descent builds).
@@ -1240,7 +1261,7 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
             CONTACT_M_LIN_KG,
             CONTACT_I_ROT_KG_M2,
         );
-        let null = joint_tracking_torque(&mass, &e_q, &fdot, &[NULL_OMEGA; DOF], JOINT_ZETA, &hold);
+        let null = tracking(&e_q, &fdot, &[NULL_OMEGA; DOF]);
         let mut t: Joints = core::array::from_fn(|i| {
             cart[i] + null[i] + params[i].damping * (desired_q[i] - qd_prev[i]) / DT_S
         });
@@ -1263,7 +1284,7 @@ fn command_in(ctx: &Ctx<'_>) -> SkillCommanded {
     } else {
         let qdot_d: Joints = core::array::from_fn(|i| (desired_q[i] - qd_prev[i]) / DT_S);
         let e_dot: Joints = core::array::from_fn(|i| qdot_d[i] - qd[i]);
-        let mut t = joint_tracking_torque(&mass, &e_q, &e_dot, &JOINT_OMEGA, JOINT_ZETA, &hold);
+        let mut t = tracking(&e_q, &e_dot, &JOINT_OMEGA);
         // The joints' own viscous damping (known from the arm model) is fed forward at the
         // set-point velocity: on the light wrist joints it would otherwise dominate the PD.
         for i in 0..DOF {

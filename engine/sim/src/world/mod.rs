@@ -43,8 +43,8 @@ pub use sensors::{
     camera_due, joint_encoders, payload_wrench_at_rest, visible_fractions, VisibleFractions,
 };
 pub use tick::{
-    ft_gravity, gravity, hold_torque, tick, tool_in_world, tool_jacobian, tool_pose_and_jacobian,
-    tool_velocity, TickFacts, ToolJacobian,
+    ft_gravity, gravity, hold_torque, inertia_hold_torque, tick, tool_in_world, tool_jacobian,
+    tool_pose_and_jacobian, tool_velocity, TickFacts, ToolJacobian,
 };
 
 /// The world tick (s): 1 kHz (DESIGN §3).

@@ -128,6 +128,20 @@ pub fn hold_torque(wm: &WorldModel, held: Option<ObjectId>, q: &Joints) -> Joint
     core::array::from_fn(|i| g[i] - springs[i].torque(q[i]))
 }
 
+/// The motor torque that gives the arm, at rest at `q`, the joint acceleration `qdd`:
+/// `M(q)·q̈ + g(q)` minus the offload spring (N·m); [`hold_torque`] at `q̈ = 0` up to rounding.
+pub fn inertia_hold_torque(
+    wm: &WorldModel,
+    held: Option<ObjectId>,
+    q: &Joints,
+    qdd: &Joints,
+) -> Joints {
+    let arm = wm.arm(held);
+    let t = arm.inertia_gravity_torque(q, qdd);
+    let springs = arm.springs();
+    core::array::from_fn(|i| t[i] - springs[i].torque(q[i]))
+}
+
 /// The produce contact the tool point at `tip` makes: the present, spawned, not-held produce it
 /// penetrates most.
 fn produce_contact<'a>(
