@@ -111,11 +111,23 @@ pub enum Threading {
     Background,
 }
 
-/// Messages queued for the writer thread: payload bytes and (header, seq, start, end).
+/// Messages queued for the writer thread, in order: (header, seq, payload). Events travel as
+/// values and are encoded on the writer thread (bincode is ≈ 7% of the simulation thread
+/// otherwise); snapshots travel encoded (a State is ~100 kB and borrowed).
 #[derive(Default)]
 struct Batch {
     data: Vec<u8>,
-    msgs: Vec<(MessageHeader, u64, usize, usize)>,
+    events: Vec<Envelope>,
+    msgs: Vec<(MessageHeader, u64, Payload)>,
+}
+
+/// Where a queued message's payload is.
+#[derive(Clone, Copy)]
+enum Payload {
+    /// `data[start..end]`, already encoded.
+    Bytes(usize, usize),
+    /// `events[i]`, to encode.
+    Event(usize),
 }
 
 /// Batches are handed over at this many messages or bytes.
@@ -190,12 +202,20 @@ fn writer_thread<W: Write + Seek>(
     recycle: std::sync::mpsc::Sender<Batch>,
 ) -> Result<Option<W>, LogError> {
     let mut failed: Option<LogError> = None;
+    let mut buf = Vec::new();
     for cmd in rx {
         match cmd {
             Cmd::Batch(mut b) => {
                 if failed.is_none() {
-                    for (header, seq, start, end) in &b.msgs {
-                        if let Err(e) = mcap.write_to_known_channel(header, &b.data[*start..*end]) {
+                    for (header, seq, payload) in &b.msgs {
+                        let bytes = match *payload {
+                            Payload::Bytes(start, end) => &b.data[start..end],
+                            Payload::Event(i) => {
+                                encode_into(&b.events[i], &mut buf);
+                                &buf[..]
+                            }
+                        };
+                        if let Err(e) = mcap.write_to_known_channel(header, bytes) {
                             let what = what_of(header.channel_id == snapshot_channel, *seq);
                             failed = Some(write_error(&name, what)(e));
                             break;
@@ -203,6 +223,7 @@ fn writer_thread<W: Write + Seek>(
                     }
                 }
                 b.data.clear();
+                b.events.clear();
                 b.msgs.clear();
                 let _ = recycle.send(b);
             }
@@ -420,18 +441,40 @@ impl<W: Write + Seek + Send + 'static> LogWriter<W> {
         }
     }
 
+    fn header(&self, channel: Channel, seq: u64, sim_time_ns: u64) -> MessageHeader {
+        MessageHeader {
+            channel_id: self.channel_ids[channel_index(channel)],
+            sequence: seq as u32,
+            log_time: sim_time_ns,
+            publish_time: sim_time_ns,
+        }
+    }
+
+    /// Queues a message for the writer thread; hands the batch over when it is full.
+    fn queue(
+        &mut self,
+        header: MessageHeader,
+        seq: u64,
+        payload: impl FnOnce(&mut Batch) -> Payload,
+    ) -> Result<(), LogError> {
+        let Some(Sink::Background(bg)) = self.sink.as_mut() else {
+            return Err(self.failed());
+        };
+        let p = payload(&mut bg.batch);
+        bg.batch.msgs.push((header, seq, p));
+        if bg.batch.msgs.len() >= BATCH_MESSAGES || bg.batch.data.len() >= BATCH_BYTES {
+            self.send_batch()?;
+        }
+        Ok(())
+    }
+
     fn write_message(
         &mut self,
         channel: Channel,
         seq: u64,
         sim_time_ns: u64,
     ) -> Result<(), LogError> {
-        let header = MessageHeader {
-            channel_id: self.channel_ids[channel_index(channel)],
-            sequence: seq as u32,
-            log_time: sim_time_ns,
-            publish_time: sim_time_ns,
-        };
+        let header = self.header(channel, seq, sim_time_ns);
         match self.sink.as_mut() {
             None => Err(self.failed()),
             Some(Sink::Inline(mcap)) => {
@@ -441,24 +484,31 @@ impl<W: Write + Seek + Send + 'static> LogWriter<W> {
                         what_of(channel == Channel::Snapshot, seq),
                     ))
             }
-            Some(Sink::Background(bg)) => {
-                let start = bg.batch.data.len();
-                bg.batch.data.extend_from_slice(&self.buf);
-                bg.batch
-                    .msgs
-                    .push((header, seq, start, bg.batch.data.len()));
-                if bg.batch.msgs.len() >= BATCH_MESSAGES || bg.batch.data.len() >= BATCH_BYTES {
-                    self.send_batch()?;
-                }
-                Ok(())
+            Some(Sink::Background(_)) => {
+                let buf = std::mem::take(&mut self.buf);
+                let r = self.queue(header, seq, |b| {
+                    let start = b.data.len();
+                    b.data.extend_from_slice(&buf);
+                    Payload::Bytes(start, b.data.len())
+                });
+                self.buf = buf;
+                r
             }
         }
     }
 
     /// Appends an event: the bincode bytes of the whole envelope on the event's channel,
     /// log_time = publish_time = sim_time_ns, sequence = seq (truncated to u32; the payload
-    /// holds the full seq).
+    /// holds the full seq). With [`Threading::Background`] the writer thread encodes it (the
+    /// same bytes: the same function of the same value).
     pub fn append(&mut self, env: &Envelope) -> Result<(), LogError> {
+        if let Some(Sink::Background(_)) = self.sink {
+            let header = self.header(env.event.channel(), env.seq, env.sim_time_ns);
+            return self.queue(header, env.seq, |b| {
+                b.events.push(env.clone());
+                Payload::Event(b.events.len() - 1)
+            });
+        }
         encode_into(env, &mut self.buf);
         self.write_message(env.event.channel(), env.seq, env.sim_time_ns)
     }
