@@ -4,7 +4,7 @@
 use lfd_core::{Marker, State};
 use lfd_log::{replay_until, LogReader};
 use lfd_tests::sim;
-use lfd_tools::run::record;
+use lfd_tools::run::{record, Halt};
 
 /// Live states (bincode bytes) after every marker event, and the final state.
 struct Live {
@@ -22,6 +22,7 @@ fn live_run(name: &str, seed: u64) -> (lfd_sim::Sim, Live) {
         if let Some(m) = Marker::of_event(env) {
             at_markers.push((m, st.to_bytes()));
         }
+        Halt::No
     })
     .expect("run");
     let bytes = rec.finish().unwrap().into_inner();

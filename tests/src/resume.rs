@@ -12,7 +12,7 @@ use lfd_core::{reduce, Event, Model, Proposed, State};
 use lfd_log::resume::{inspect, Inspection, ResumeError, Start, TEMP_SUFFIX};
 use lfd_log::{LogReader, Recorder, RunMeta};
 use lfd_sim::Sim;
-use lfd_tools::run::{resume_file, simulate_to_bytes, ResumeOutcome};
+use lfd_tools::run::{resume_file, simulate_to_bytes, Halt, ResumeOutcome};
 
 /// The default scenario (28.6 s of sim time: the demonstration, the inference and two
 /// learning attempts).
@@ -45,7 +45,7 @@ fn resume_cut(full: &[u8], cut: usize, tag: &str) -> Start {
         Inspection::Truncated(plan) => plan.start(),
         Inspection::Complete { .. } => panic!("cut at {cut} of {}: complete?", full.len()),
     };
-    match resume_file(&path, None, None, |_, _| {}) {
+    match resume_file(&path, None, None, |_, _| Halt::No) {
         Ok(ResumeOutcome::Resumed { resumed, .. }) => assert_eq!(resumed.start, start),
         Ok(other) => panic!("cut at {cut}: {other:?}"),
         Err(e) => panic!("cut at {cut} ({start}): {e:#}"),
@@ -143,7 +143,7 @@ fn a_complete_log_is_left_untouched_and_a_cut_head_is_refused() {
     let (full, _) = simulate_to_bytes(&sim, "default.mcap").expect("run");
     let path = write("complete.mcap", &full);
     let before = std::fs::metadata(&path).unwrap().modified().unwrap();
-    match resume_file(&path, None, None, |_, _| {}).unwrap() {
+    match resume_file(&path, None, None, |_, _| Halt::No).unwrap() {
         ResumeOutcome::Complete { events } => {
             assert_eq!(
                 events,
@@ -162,7 +162,7 @@ fn a_complete_log_is_left_untouched_and_a_cut_head_is_refused() {
     let first_chunk = LogReader::from_bytes(full.clone()).unwrap().chunks()[0].offset as usize;
     for cut in [0, 5, 8, 40, first_chunk / 2, first_chunk - 1] {
         let p = write("head.mcap", &full[..cut]);
-        let e = resume_file(&p, None, None, |_, _| {}).expect_err("a cut head");
+        let e = resume_file(&p, None, None, |_, _| Halt::No).expect_err("a cut head");
         let s = format!("{e:#}");
         assert!(
             s.contains("nothing to resume") || s.contains("MCAP"),
@@ -278,7 +278,7 @@ fn a_tampered_event_after_the_snapshot_is_found_and_the_log_kept() {
         Some(target_snapshot)
     );
     let path = write("tampered.mcap", &bytes[..cut]);
-    match resume_file(&path, None, None, |_, _| {}) {
+    match resume_file(&path, None, None, |_, _| Halt::No) {
         Err(e) => {
             let s = format!("{e:#}");
             assert!(

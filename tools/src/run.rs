@@ -25,22 +25,55 @@ pub fn compile(sources: &Sources, seed: Option<u64>) -> anyhow::Result<Sim> {
 pub fn record<W: Write + Seek + Send + 'static>(
     sim: &Sim,
     recorder: &mut Recorder<W>,
-    mut progress: impl FnMut(&Envelope, &State),
+    mut progress: impl FnMut(&Envelope, &State) -> Halt,
 ) -> Result<State, RunError<LogError>> {
     let mut state = State::initial(&sim.model);
     lfd_sim::run(sim, &mut state, |env, st| {
         recorder.record(env, st)?;
-        progress(env, st);
+        if progress(env, st) == Halt::ForKill {
+            recorder.sync()?;
+            halt_for_kill(env.seq);
+        }
         Ok(())
     })?;
     Ok(state)
+}
+
+/// What a progress callback asks for after an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Halt {
+    No,
+    /// The crash tests' hook (`simulate --halt-after-seq`): wait until every chunk flushed so
+    /// far is in the file, say so on stderr, and wait to be killed.
+    ForKill,
+}
+
+/// How long a halted run waits to be killed before it gives up.
+const HALT_LIMIT_S: u64 = 120;
+
+/// [`Halt::ForKill`]: the event is recorded and every chunk flushed so far is in the file;
+/// wait for the SIGKILL (exit 2 if none comes).
+fn halt_for_kill(seq: u64) -> ! {
+    use std::io::Write as _;
+    let mut err = std::io::stderr();
+    let _ = writeln!(
+        err,
+        "simulate: halted after seq {seq}, waiting to be killed"
+    );
+    let _ = err.flush();
+    std::thread::sleep(std::time::Duration::from_secs(HALT_LIMIT_S));
+    let _ = writeln!(
+        err,
+        "simulate: halted for {HALT_LIMIT_S} s and was not killed"
+    );
+    std::process::exit(2);
 }
 
 /// Simulates into a log file; returns the final state.
 pub fn simulate_to_file(
     sim: &Sim,
     path: &Path,
-    progress: impl FnMut(&Envelope, &State),
+    progress: impl FnMut(&Envelope, &State) -> Halt,
 ) -> anyhow::Result<State> {
     let meta = RunMeta::of_model(&sim.model);
     let mut recorder = Recorder::create(path, &sim.model.sources, &meta)?;
@@ -54,7 +87,7 @@ pub fn simulate_to_bytes(sim: &Sim, name: &str) -> anyhow::Result<(Vec<u8>, Stat
     let meta = RunMeta::of_model(&sim.model);
     let mut recorder: Recorder<Cursor<Vec<u8>>> =
         Recorder::in_memory(name, &sim.model.sources, &meta)?;
-    let state = record(sim, &mut recorder, |_, _| {})?;
+    let state = record(sim, &mut recorder, |_, _| Halt::No)?;
     let bytes = recorder.finish()?.into_inner();
     Ok((bytes, state))
 }
@@ -140,7 +173,7 @@ pub fn resume_file(
     log: &Path,
     scenario: Option<&Path>,
     seed: Option<u64>,
-    mut progress: impl FnMut(&Envelope, &State),
+    mut progress: impl FnMut(&Envelope, &State) -> Halt,
 ) -> anyhow::Result<ResumeOutcome> {
     let inspection = lfd_log::resume::inspect(log)?;
     let (run, sources) = match &inspection {
@@ -180,7 +213,10 @@ pub fn resume_file(
     } = plan.begin(&sim.model)?;
     lfd_sim::run(&sim, &mut state, |env, st| {
         sink.record(env, st)?;
-        progress(env, st);
+        if progress(env, st) == Halt::ForKill {
+            sink.sync()?;
+            halt_for_kill(env.seq);
+        }
         Ok::<(), ResumeError>(())
     })?;
     let resumed = sink.finish()?;

@@ -643,6 +643,11 @@ impl ResumeSink {
         Ok(self.recorder()?.record(env, state_after)?)
     }
 
+    /// Waits until every chunk closed so far is in the resumed log ([`Recorder::sync`]).
+    pub fn sync(&mut self) -> Result<(), ResumeError> {
+        Ok(self.recorder()?.sync()?)
+    }
+
     /// Closes the resumed log (summary, sync) and renames it over the log.
     pub fn finish(mut self) -> Result<Resumed, ResumeError> {
         if let Some(exp) = self.expected.get(self.next) {

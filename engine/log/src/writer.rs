@@ -130,21 +130,25 @@ enum Payload {
     Event(usize),
 }
 
-/// Batches are handed over at this many messages or bytes.
-const BATCH_MESSAGES: usize = 512;
+/// Batches are handed over at this many messages or bytes. Small batches keep the two threads
+/// in step: at 512 the writer thread idled after every flush until the first batch came.
+const BATCH_MESSAGES: usize = 64;
 const BATCH_BYTES: usize = 256 * 1024;
-/// Batches in flight (backpressure beyond that: ~2 MiB).
-const QUEUE_BATCHES: usize = 8;
+/// Batches in flight (backpressure beyond that: ≤ 1 k events and a few snapshots in memory).
+const QUEUE_BATCHES: usize = 16;
 
 enum Cmd {
     Batch(Batch),
+    /// Close the open chunk and flush the output.
     Flush,
+    /// Answer on `ack` once everything before is done.
+    Sync,
     Finish(BTreeMap<String, String>),
 }
 
 struct Background<W> {
     tx: std::sync::mpsc::SyncSender<Cmd>,
-    ack: std::sync::mpsc::Receiver<Result<(), LogError>>,
+    ack: std::sync::mpsc::Receiver<()>,
     recycle: std::sync::mpsc::Receiver<Batch>,
     handle: std::thread::JoinHandle<Result<Option<W>, LogError>>,
     batch: Batch,
@@ -192,56 +196,46 @@ fn finish_mcap<W: Write + Seek>(
     Ok(out)
 }
 
-/// The writer thread: performs the queued calls in order.
+/// The writer thread: performs the queued calls in order. It stops at the first failure
+/// and returns it; the [`LogWriter`] then reports it at its next call.
 fn writer_thread<W: Write + Seek>(
     name: String,
     snapshot_channel: u16,
     mut mcap: mcap::Writer<W>,
     rx: std::sync::mpsc::Receiver<Cmd>,
-    ack: std::sync::mpsc::SyncSender<Result<(), LogError>>,
+    ack: std::sync::mpsc::SyncSender<()>,
     recycle: std::sync::mpsc::Sender<Batch>,
 ) -> Result<Option<W>, LogError> {
-    let mut failed: Option<LogError> = None;
     let mut buf = Vec::new();
     for cmd in rx {
         match cmd {
             Cmd::Batch(mut b) => {
-                if failed.is_none() {
-                    for (header, seq, payload) in &b.msgs {
-                        let bytes = match *payload {
-                            Payload::Bytes(start, end) => &b.data[start..end],
-                            Payload::Event(i) => {
-                                encode_into(&b.events[i], &mut buf);
-                                &buf[..]
-                            }
-                        };
-                        if let Err(e) = mcap.write_to_known_channel(header, bytes) {
-                            let what = what_of(header.channel_id == snapshot_channel, *seq);
-                            failed = Some(write_error(&name, what)(e));
-                            break;
+                for (header, seq, payload) in &b.msgs {
+                    let bytes = match *payload {
+                        Payload::Bytes(start, end) => &b.data[start..end],
+                        Payload::Event(i) => {
+                            encode_into(&b.events[i], &mut buf);
+                            &buf[..]
                         }
-                    }
+                    };
+                    mcap.write_to_known_channel(header, bytes)
+                        .map_err(write_error(
+                            &name,
+                            what_of(header.channel_id == snapshot_channel, *seq),
+                        ))?;
                 }
                 b.data.clear();
                 b.events.clear();
                 b.msgs.clear();
                 let _ = recycle.send(b);
             }
-            Cmd::Flush => {
-                let r = match failed.take() {
-                    Some(e) => Err(e),
-                    None => mcap.flush().map_err(write_error(&name, "a chunk".into())),
-                };
-                if ack.send(r).is_err() {
+            Cmd::Flush => mcap.flush().map_err(write_error(&name, "a chunk".into()))?,
+            Cmd::Sync => {
+                if ack.send(()).is_err() {
                     return Ok(None);
                 }
             }
-            Cmd::Finish(toc) => {
-                if let Some(e) = failed {
-                    return Err(e);
-                }
-                return finish_mcap(&name, mcap, toc).map(Some);
-            }
+            Cmd::Finish(toc) => return finish_mcap(&name, mcap, toc).map(Some),
         }
     }
     // The LogWriter was dropped without finish: the mcap writer's Drop closes the file.
@@ -531,9 +525,12 @@ impl<W: Write + Seek + Send + 'static> LogWriter<W> {
         self.write_message(Channel::Snapshot, after_seq, sim_time_ns)
     }
 
-    /// Closes the open chunk (with its message indexes) and flushes the output, so a crash
-    /// after this point loses nothing before it. With [`Threading::Background`] it waits until
-    /// the writer thread has done so.
+    /// Closes the open chunk (with its message indexes) and flushes the output. With
+    /// [`Threading::Background`] the writer thread does so in order, and this call does not
+    /// wait for it (waiting cost the simulation thread 20% of its time at one flush per
+    /// second): a crash loses the open chunk and what is still queued (at most
+    /// `QUEUE_BATCHES + 2` batches of `BATCH_MESSAGES` = 1,152 messages, ≈ 0.4 s of sim time
+    /// and milliseconds of work). [`LogWriter::sync`] waits.
     pub fn flush(&mut self) -> Result<(), LogError> {
         self.send_batch()?;
         match self.sink.as_mut() {
@@ -545,10 +542,24 @@ impl<W: Write + Seek + Send + 'static> LogWriter<W> {
                 if bg.tx.send(Cmd::Flush).is_err() {
                     return self.take_failure();
                 }
-                match bg.ack.recv() {
-                    Ok(r) => r,
-                    Err(_) => self.take_failure(),
+                Ok(())
+            }
+        }
+    }
+
+    /// Waits until everything queued so far is written (every chunk closed by a
+    /// [`LogWriter::flush`] before this call is in the output), and reports a failure of the
+    /// writer thread.
+    pub fn sync(&mut self) -> Result<(), LogError> {
+        self.send_batch()?;
+        match self.sink.as_mut() {
+            None => Err(self.failed()),
+            Some(Sink::Inline(_)) => Ok(()),
+            Some(Sink::Background(bg)) => {
+                if bg.tx.send(Cmd::Sync).is_err() || bg.ack.recv().is_err() {
+                    return self.take_failure();
                 }
+                Ok(())
             }
         }
     }
@@ -609,7 +620,7 @@ pub struct Recorded {
 /// - a flush (chunk closed) before every snapshot (so each snapshot is the first message of
 ///   its chunk and a seek from it reads nothing before it), after the first event of every
 ///   new whole second and after every `AttemptEvaluated`: a crash loses at most the open
-///   chunk (≤ 1 s of sim time).
+///   chunk (≤ 1 s of sim time) and the writer thread's queue ([`LogWriter::flush`]).
 ///
 /// It records the table of contents and writes it at [`Recorder::finish`].
 pub struct Recorder<W: Write + Seek + Send + 'static> {
@@ -747,6 +758,11 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             self.record(&env, &state)?;
         }
         Ok(state)
+    }
+
+    /// Waits until every chunk closed so far is in the output ([`LogWriter::sync`]).
+    pub fn sync(&mut self) -> Result<(), LogError> {
+        self.writer.sync()
     }
 
     /// Writes `lfd.toc`, the summary and the footer; returns the output.

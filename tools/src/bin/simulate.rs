@@ -15,15 +15,13 @@ use anyhow::Context as _;
 use clap::Parser;
 use lfd_core::state::Phase;
 use lfd_core::{Envelope, State};
-use lfd_tools::run::ResumeOutcome;
+use lfd_tools::run::{Halt, ResumeOutcome};
 use lfd_tools::{run, summary};
 
 /// The scenario when none is given.
 const DEFAULT_SCENARIO: &str = "scenarios/cucumber.toml";
 /// The log when `-o` is not given.
 const DEFAULT_OUTPUT: &str = "run.mcap";
-/// How long `--halt-after-seq` waits to be killed before it gives up.
-const HALT_LIMIT_S: u64 = 120;
 
 /// Simulate a scenario and write its event log.
 #[derive(Debug, Parser)]
@@ -70,7 +68,7 @@ impl Progress {
         }
     }
 
-    fn event(&self, env: &Envelope, st: &State) {
+    fn event(&self, env: &Envelope, st: &State) -> Halt {
         if let Some(bar) = &self.bar {
             if env.seq.is_multiple_of(4096) {
                 bar.set_message(progress_text(st));
@@ -78,7 +76,9 @@ impl Progress {
             }
         }
         if self.halt_after_seq == Some(env.seq) {
-            halt(env.seq);
+            Halt::ForKill
+        } else {
+            Halt::No
         }
     }
 
@@ -87,24 +87,6 @@ impl Progress {
             bar.finish_and_clear();
         }
     }
-}
-
-/// The crash tests' hook: the event is recorded (what is on disk is what the writer has
-/// flushed so far); wait for the SIGKILL.
-fn halt(seq: u64) {
-    use std::io::Write as _;
-    let mut err = std::io::stderr();
-    let _ = writeln!(
-        err,
-        "simulate: halted after seq {seq}, waiting to be killed"
-    );
-    let _ = err.flush();
-    std::thread::sleep(std::time::Duration::from_secs(HALT_LIMIT_S));
-    let _ = writeln!(
-        err,
-        "simulate: halted for {HALT_LIMIT_S} s and was not killed"
-    );
-    std::process::exit(2);
 }
 
 #[allow(clippy::disallowed_methods)] // wall-clock time only for the progress bar and the summary

@@ -12,7 +12,7 @@
 //! is recorded and says so on stderr; the test then SIGKILLs it. So the point in the run is
 //! exact and the same every time; what is on disk then depends only on how far the writer
 //! thread got, and that is bounded and checked: every event up to the recorder's last flush
-//! at or before N is on disk (a flush waits for the file), nothing after N is. The other
+//! at or before N is on disk (the halt hook waits for the writer thread), nothing after N is. The other
 //! kills poll the file's size and SIGKILL the child as soon as it passes a seeded fraction of
 //! the final size: real asynchronous kills that land anywhere (inside a chunk, inside a
 //! write), whose exact landing point varies from run to run. Every kill is checked the same

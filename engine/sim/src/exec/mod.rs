@@ -66,13 +66,13 @@ pub const GOUGE_ENGAGED_FRACTION: f64 = 0.5;
 pub const GOUGE_MAX_GAIN: f64 = 0.01;
 
 /// The classes of the vegetable sequence (the task object's class once when the scenario names
-/// none).
-pub fn vegetable_sequence(model: &Model) -> Vec<String> {
+/// none), borrowed from the model: this runs every tick.
+pub fn vegetable_sequence(model: &Model) -> &[String] {
     let l = &model.spec.learning.vegetables;
     if l.is_empty() {
-        vec![model.object(model.task_object).class_name.clone()]
+        std::slice::from_ref(&model.object(model.task_object).class_name)
     } else {
-        l.clone()
+        l
     }
 }
 
