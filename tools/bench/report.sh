@@ -31,20 +31,28 @@ echo "Machine: $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -
 echo
 echo "### simulate with full logging"
 echo
-echo "| scenario | simulated | wall | real-time factor | vs MuJoCo (150-200x, no logging; published, issue 7) | target 250x | log bytes | bytes per simulated s | load |"
+echo "| scenario (median of 5 runs) | simulated | wall | real-time factor | vs MuJoCo (150-200x, no logging; published, issue 7) | target 250x | log bytes | bytes per simulated s | load |"
 echo "|---|---|---|---|---|---|---|---|---|"
 } > "$OUT"
 
+# Each scenario runs 5 times; the row is the run with the median real-time factor (this
+# machine's wall clock varies by ±10% from run to run at the same load).
 for sc in cucumber vegetables; do
   l=$(load)
-  line=$("$SIM" "scenarios/$sc.toml" -o "$TMP/$sc.mcap" | grep '^log:')
-  # "log: PATH — N events, X MiB, S s simulated in W s (F× real time)"
+  for i in 1 2 3 4 5; do
+    # "log: PATH — N events, X MiB, S s simulated in W s (F× real time)"
+    "$SIM" "scenarios/$sc.toml" -o "$TMP/$sc.mcap" | grep '^log:' > "$TMP/$sc.line$i"
+  done
+  line=$(for i in 1 2 3 4 5; do
+    f=$(sed -E 's/.*\(([0-9.]+)× real time\).*/\1/' "$TMP/$sc.line$i")
+    echo "$f $(cat "$TMP/$sc.line$i")"
+  done | sort -n | sed -n 3p | cut -d' ' -f2-)
   sim_s=$(echo "$line" | sed -E 's/.* ([0-9.]+) s simulated in ([0-9.]+) s.*/\1/')
   wall_s=$(echo "$line" | sed -E 's/.* ([0-9.]+) s simulated in ([0-9.]+) s.*/\2/')
+  factor=$(echo "$line" | sed -E 's/.*\(([0-9.]+)× real time\).*/\1/')
   bytes=$(stat -c %s "$TMP/$sc.mcap")
   echo "$line" | grep -o '[0-9]* events' | grep -o '^[0-9]*' > "$TMP/$sc.events"
-  awk -v sc="$sc" -v s="$sim_s" -v w="$wall_s" -v b="$bytes" -v l="$l" 'BEGIN {
-    f = s / w;
+  awk -v sc="$sc" -v s="$sim_s" -v w="$wall_s" -v f="$factor" -v b="$bytes" -v l="$l" 'BEGIN {
     printf "| %s | %.1f s | %.3f s | %.0fx | %.2f-%.2f | %s | %.1f MiB | %.0f kB/s | %s |\n",
       sc, s, w, f, f / 200, f / 150, (f >= 250 ? "met" : "missed"), b / 1048576, b / s / 1000, l }' >> "$OUT"
 done
