@@ -109,7 +109,7 @@ for b in dynamics world; do
     /time:/ { line = $0; sub(/^.*time: */, "", line);
       if (match($0, /^[^ ].* time:/)) { name = $0; sub(/ *time:.*/, "", name) }
       split(line, t, " ");
-      tgt = ""; if (name == "aba") tgt = "<= 1.5 us (issue 3)"; if (name ~ /world tick \(engaged/) tgt = "<= 3 us (issue 3)";
+      tgt = ""; if (name == "aba" || name == "aba (sincos computed)") tgt = "<= 1.5 us (issue 3)"; if (name ~ /world tick \(engaged/) tgt = "<= 3 us (issue 3)";
       printf "| %s | %s %s | %s |\n", name, t[3], t[4], tgt }' >> "$OUT"
 done
 echo >> "$OUT"

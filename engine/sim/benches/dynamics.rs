@@ -56,6 +56,28 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
+    // The joint sines and cosines are memoised per thread on the exact bits of q (two
+    // configurations; `dynamics/trig.rs`), so the calls above with one q reuse them, as ABA
+    // does inside `simulate` (the controller evaluated the same q just before). Cycling three
+    // configurations misses the memo on every call: the cost with the sines computed.
+    let q3 = [
+        q,
+        [0.2, -0.4, 0.1, 1.0, -0.2, 0.6, 0.4],
+        [-0.1, -0.6, 0.5, 1.4, -0.6, 1.0, 0.0],
+    ];
+    let mut k = 0;
+    c.bench_function("aba (sincos computed)", |b| {
+        b.iter(|| {
+            k = (k + 1) % 3;
+            m.aba(black_box(&q3[k]), black_box(&qd), black_box(&tau))
+        })
+    });
+    c.bench_function("rnea (sincos computed)", |b| {
+        b.iter(|| {
+            k = (k + 1) % 3;
+            m.rnea(black_box(&q3[k]), black_box(&qd), black_box(&qdd))
+        })
+    });
     // The same model through the general (any-axis) formulas: what the z-axis fast paths save.
     let general = m.with_general_axis_formulas();
     c.bench_function("aba (general axis formulas)", |b| {
