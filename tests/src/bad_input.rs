@@ -355,6 +355,42 @@ fn log_truncated_reads_up_to_the_last_complete_chunk() {
 }
 
 #[test]
+fn log_flipped_byte_in_the_summary_fails_its_crc() {
+    let (_, bytes) = log_bytes(&RunMeta::of_model(&testkit::model()));
+    let footer_at = bytes.len() - 37;
+    let start = u64::from_le_bytes(bytes[footer_at + 9..footer_at + 17].try_into().unwrap());
+    // A bit in every 97th byte of the summary section, one at a time: inside a record's number
+    // it parsed (before the CRC check) into a wrong index, elsewhere it said only "Record parse
+    // failed"; the CRC names what is wrong, whether the log is read from memory or a file.
+    let path = std::env::temp_dir().join(format!("lfd-summary-flip-{}.mcap", std::process::id()));
+    for at in (start as usize..footer_at).step_by(97) {
+        let mut b = bytes.clone();
+        b[at] ^= 0x04;
+        std::fs::write(&path, &b).expect("write the case");
+        for e in [
+            open_error(b),
+            LogReader::open(&path).expect_err("the bad log opened"),
+        ] {
+            assert_eq!(e.exit_code(), 2);
+            let e = e.to_string();
+            assert!(
+                e.contains("summary section: the file ends like a complete log but its summary is unreadable: ")
+                    && [
+                        "fails its CRC (the footer says ",
+                        "summary record at byte",
+                        "which a summary section does not hold",
+                        "ends inside a record header",
+                    ]
+                    .iter()
+                    .any(|why| e.contains(why)),
+                "flip at byte {at}: {e}"
+            );
+        }
+    }
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
 fn log_flipped_byte_in_a_chunk() {
     let (model, mut bytes) = log_bytes(&RunMeta::of_model(&testkit::model()));
     let c = LogReader::from_bytes(bytes.clone()).expect("open").chunks()[1];

@@ -301,10 +301,34 @@ fn footer_summary_start(tail: &[u8]) -> Option<u64> {
 }
 
 /// Checks, before the MCAP library parses it, that the summary section the footer points at
-/// (`section`, from byte `start` up to the footer) is whole records of the kinds a summary
-/// holds. A corrupt footer can point into the data section, where the library's summary
-/// reader would parse chunks (see [`records_tile`]).
-fn check_summary_section(start: u64, section: &[u8]) -> Result<(), String> {
+/// (`section`, from byte `start` up to the footer `tail`) is whole records of the kinds a
+/// summary holds, and that it matches the footer's summary CRC. A corrupt footer can point into
+/// the data section, where the library's summary reader would parse chunks (see
+/// [`records_tile`]); a flipped byte inside a summary record otherwise reaches the user only as
+/// the library's "Record parse failed", or not at all when it lands in a number.
+fn check_summary_section(start: u64, section: &[u8], tail: &[u8]) -> Result<(), String> {
+    check_summary_records(start, section)?;
+    // The footer's CRC covers the summary section and the footer up to the CRC field.
+    let want = u32::from_le_bytes([tail[25], tail[26], tail[27], tail[28]]);
+    if want != 0 {
+        let mut h = crc32fast::Hasher::new();
+        h.update(section);
+        h.update(&tail[..25]);
+        let got = h.finalize();
+        if got != want {
+            return Err(format!(
+                "the summary section (bytes {start}–{}) fails its CRC (the footer says \
+                 {want:08X}, the bytes give {got:08X}): its index of chunks, channels and \
+                 metadata is corrupt",
+                start + section.len() as u64
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The record walk of [`check_summary_section`].
+fn check_summary_records(start: u64, section: &[u8]) -> Result<(), String> {
     let mut at = 0usize;
     while at < section.len() {
         let Some(head) = section.get(at..at + 9) else {
@@ -358,7 +382,7 @@ fn check_summary_bytes(bytes: &[u8]) -> Result<(), String> {
             footer_at
         ));
     };
-    check_summary_section(start, section)
+    check_summary_section(start, section, &bytes[footer_at..])
 }
 
 /// [`check_summary_section`] on a log file of `len` bytes.
@@ -394,7 +418,7 @@ fn check_summary_file(file: &mut File, len: u64) -> Result<(), String> {
     {
         return Ok(());
     }
-    check_summary_section(start, &section)
+    check_summary_section(start, &section, &tail)
 }
 
 /// Decompresses one chunk record (`body` as the outer scan yields it) and returns its inner

@@ -344,7 +344,7 @@ fn log_cases() -> Vec<(PathBuf, Case)> {
             "log: a flipped byte in the summary",
             &["run.mcap"],
             2,
-            strings(&["replay: run.mcap: summary section: "]),
+            strings(&["replay: run.mcap: summary section: ", "fails its CRC"]),
         ),
     ));
 
