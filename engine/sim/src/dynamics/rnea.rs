@@ -9,7 +9,7 @@
 //! `RNEA(q, q̇, q̈, w) = RNEA(q, q̇, q̈) − Jᵀ(p)·[f; n]` for a force f at point p plus moment n.
 
 use super::chain::{ArmModel, DOF};
-use super::spatial::{ExternalWrench, Force, Motion};
+use super::spatial::{ExternalWrench, Force, Motion, Xform};
 
 /// The shared recursion; `wrench` in the root frame.
 #[inline]
@@ -61,6 +61,13 @@ fn rnea_impl(
     if let Some(fe) = fe {
         f[DOF - 1] = f[DOF - 1].sub(&fe);
     }
+    backward(model, &x, f)
+}
+
+/// The backward pass shared by both recursions: each body's force projected on its joint axis,
+/// then carried to the parent.
+#[inline]
+fn backward(model: &ArmModel, x: &[Xform; DOF], mut f: [Force; DOF]) -> [f64; DOF] {
     let mut tau = [0.0; DOF];
     for i in (0..DOF).rev() {
         tau[i] = model.joints[i].axis_dot(&f[i].ang);
@@ -111,15 +118,7 @@ impl ArmModel {
             }
             f[i] = self.bodies[i].mul_motion(&a);
         }
-        let mut tau = [0.0; DOF];
-        for i in (0..DOF).rev() {
-            tau[i] = self.joints[i].axis_dot(&f[i].ang);
-            if i > 0 {
-                let up = x[i].transpose_apply_force(&f[i]);
-                f[i - 1] = f[i - 1].add(&up);
-            }
-        }
-        tau
+        backward(self, &x, f)
     }
 }
 
