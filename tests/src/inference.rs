@@ -308,7 +308,12 @@ impl Score {
     }
 }
 
-/// Scores `per_task` variants of every task, with `noise` overriding the variants' levels.
+/// The first variant of the evaluation set: the classifier's training examples are variants
+/// 0..skill_examples::PER_TASK, so the two share no demonstration (no seed).
+const FIRST_EVALUATED: u64 = crate::skill_examples::PER_TASK;
+
+/// Scores `per_task` variants of every task (from [`FIRST_EVALUATED`] on), with `noise`
+/// overriding the variants' levels.
 fn evaluate(
     per_task: u64,
     noise: Option<([f64; 2], f64, f64)>,
@@ -320,7 +325,7 @@ fn evaluate(
     for task in SYNTHETIC_TASKS {
         let base = model(task);
         let mut s = Score::default();
-        for v in 0..per_task {
+        for v in FIRST_EVALUATED..FIRST_EVALUATED + per_task {
             let mut m = variant(&base, v);
             if let (Some((jitter, dropout, obj)), DemoSpec::Synthetic(d)) =
                 (noise, &mut m.spec.demo)
@@ -361,8 +366,28 @@ fn evaluate(
 #[test]
 fn evaluation_set_pik_f1_and_segment_accuracy() {
     const PER_TASK: u64 = 20;
-    println!("inference evaluation: {PER_TASK} synthetic demonstrations per task (seeds 1000..), noise levels cycling hand jitter 5–8 / 8–12 / 12–15 mm, dropout 0 / 2 / 5 %, object noise 2 / 3 / 5 mm; tempo 0.8–1.3; scene shifted ±3 cm; PIK matched within ±0.3 s");
+    println!("inference evaluation: {PER_TASK} synthetic demonstrations per task (seeds {}.., none of them a training demonstration of the classifier), noise levels cycling hand jitter 5–8 / 8–12 / 12–15 mm, dropout 0 / 2 / 5 %, object noise 2 / 3 / 5 mm; tempo 0.8–1.3; scene shifted ±3 cm; PIK matched within ±0.3 s", 1000 + FIRST_EVALUATED);
     let (rows, total) = evaluate(PER_TASK, None, true);
+    // No evaluated demonstration is a training row of the classifier.
+    let examples = std::fs::read_to_string(repo().join("scenarios/skills/skills.csv")).unwrap();
+    let trained: Vec<&str> = examples
+        .lines()
+        .filter_map(|l| l.split(',').next())
+        .collect();
+    for task in SYNTHETIC_TASKS {
+        let name = task.trim_end_matches(".toml");
+        for v in FIRST_EVALUATED..FIRST_EVALUATED + PER_TASK {
+            let id = format!("{name}/{v}");
+            assert!(
+                !trained.contains(&id.as_str()),
+                "{id} is both trained on and evaluated"
+            );
+        }
+        assert!(
+            trained.iter().any(|t| t.starts_with(&format!("{name}/"))),
+            "skills.csv has no training row of {name}: the disjointness check would be empty"
+        );
+    }
     for (task, s) in &rows {
         println!("{}", s.line(task));
     }
@@ -962,7 +987,11 @@ fn recordings_at_10_30_60_hz_and_unlike_our_demonstrator() {
             .map(|p| p.frame_time_ns as f64 * 1e-9)
             .collect();
         println!(
-            "recorded {o:?}: PIKs {times:?} (truth {touch:.2}, {lift:.2}); policy {:?}",
+            "recorded {o:?}: PIKs {times:?} {:?} (truth {touch:.2}, {lift:.2}); policy {:?}",
+            inf.piks
+                .iter()
+                .map(|p| (p.feature, p.objects.clone(), p.new_value))
+                .collect::<Vec<_>>(),
             inf.policy
                 .steps
                 .iter()

@@ -11,12 +11,11 @@
 use std::path::{Path, PathBuf};
 
 use lfd_core::scenario::Model;
-use lfd_core::state::{DemoFrame, DemoState};
+use lfd_core::state::DemoState;
 use lfd_core::types::{ObjectId, Skill};
-use lfd_sim::demo::DemoPlan;
-use lfd_sim::infer::{infer, InferModel, Inference};
-
-const TOL_S: f64 = 0.3;
+use lfd_sim::infer::Inference;
+use lfd_tools::import::score::{self, f1, Counts, Labels};
+use lfd_tools::import::{self, report, Request};
 
 fn kit_dir() -> PathBuf {
     lfd_tests::repo_root().join("tests/data/kit")
@@ -38,111 +37,16 @@ pub(crate) fn takes() -> Vec<PathBuf> {
     v
 }
 
-/// One label segment of a hand.
-#[derive(Debug, Clone, serde::Deserialize)]
-pub(crate) struct LabelSeg {
-    pub start: u32,
-    pub end: u32,
-    pub label: String,
+/// The committed scenario of a take: `<Action>.toml`, the action being the first word of the
+/// dataset's file name (`Pour_files_motions_…`).
+fn scenario_path(json: &Path) -> PathBuf {
+    kit_dir().join(format!("{}.toml", action_of(json)))
 }
 
-#[derive(Debug, Clone, serde::Deserialize)]
-pub(crate) struct Labels {
-    pub main_action: String,
-    pub left: Vec<LabelSeg>,
-    pub right: Vec<LabelSeg>,
-}
-
-/// The scored part of a take's labels: the truth times and the action phase (s).
-struct Truth {
-    times_s: Vec<f64>,
-    phase_s: (f64, f64),
-    hand: &'static str,
-}
-
-/// The demonstrating hand's labels and its name: the hand whose labels include the take's
-/// action (both: the right, as the dataset's README scores Mix).
-pub(crate) fn demonstrating(labels: &Labels) -> (&[LabelSeg], &'static str) {
-    let has = |v: &[LabelSeg]| v.iter().any(|s| s.label == labels.main_action);
-    if has(&labels.right) || !has(&labels.left) {
-        (&labels.right, "right")
-    } else {
-        (&labels.left, "left")
-    }
-}
-
-fn truth_of(labels: &Labels, frame_time_s: &dyn Fn(u32) -> f64) -> Truth {
-    let action = labels.main_action.as_str();
-    let (segs, hand) = demonstrating(labels);
-    let mut times_s = Vec::new();
-    let mut phase_s = (f64::NAN, f64::NAN);
-    for s in segs {
-        if matches!(s.label.as_str(), "Move" | "Place" | "Retreat") || s.label == action {
-            times_s.push(frame_time_s(s.start));
-        }
-        if s.label == action {
-            phase_s = (frame_time_s(s.start), frame_time_s(s.end + 1));
-        }
-    }
-    assert!(phase_s.0.is_finite(), "the labels have no `{action}` phase");
-    Truth {
-        times_s,
-        phase_s,
-        hand,
-    }
-}
-
-/// (true positives, counted detections, truths).
-fn score(detected_s: &[f64], truth: &Truth) -> Counts {
-    let (a, b) = truth.phase_s;
-    let counted: Vec<f64> = detected_s
-        .iter()
-        .copied()
-        .filter(|t| !(*t > a + TOL_S && *t < b - TOL_S))
-        .collect();
-    let mut used = vec![false; truth.times_s.len()];
-    let mut tp = 0;
-    for t in &counted {
-        let best = (0..truth.times_s.len())
-            .filter(|&i| !used[i] && (truth.times_s[i] - t).abs() <= TOL_S + 1e-9)
-            .min_by(|&i, &j| {
-                (truth.times_s[i] - t)
-                    .abs()
-                    .total_cmp(&(truth.times_s[j] - t).abs())
-            });
-        if let Some(i) = best {
-            used[i] = true;
-            tp += 1;
-        }
-    }
-    (tp, counted.len(), truth.times_s.len())
-}
-
-fn f1((tp, det, truth): Counts) -> f64 {
-    if det + truth == 0 {
-        return 1.0;
-    }
-    2.0 * tp as f64 / (det + truth) as f64
-}
-
-fn perceive(plan: &DemoPlan) -> DemoState {
-    let started = plan.started();
-    let frames = (0..started.frame_count)
-        .map(|k| {
-            let f = plan.frame(k, 1, 0);
-            DemoFrame {
-                frame_time_ns: f.frame_time_ns,
-                joints: f.joints,
-                objects: f.objects,
-            }
-        })
-        .collect();
-    DemoState {
-        source: Some(started.source),
-        frame_count: started.frame_count,
-        rate_hz: started.rate_hz,
-        frames,
-    }
+/// The first word of a take's file name: the dataset names a take after its action.
+pub(crate) fn action_of(json: &Path) -> String {
+    let stem = json.file_stem().unwrap().to_string_lossy().into_owned();
+    stem.split('_').next().unwrap().to_string()
 }
 
 pub(crate) struct Take {
@@ -153,36 +57,11 @@ pub(crate) struct Take {
     pub labels: Labels,
 }
 
-/// The scenario of the folder that reads `<stem>.csv`.
-fn scenario_of(stem: &str) -> PathBuf {
-    let want = format!("csv = \"{stem}.csv\"");
-    let mut found: Vec<PathBuf> = std::fs::read_dir(kit_dir())
-        .unwrap()
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .filter(|p| std::fs::read_to_string(p).is_ok_and(|t| t.contains(&want)))
-        .collect();
-    found.sort();
-    assert_eq!(
-        found.len(),
-        1,
-        "one scenario must read {stem}.csv: {found:?}"
-    );
-    found.remove(0)
-}
-
 pub(crate) fn load(json: &Path) -> Take {
-    let labels: Labels = serde_json::from_str(&std::fs::read_to_string(json).unwrap())
-        .unwrap_or_else(|e| panic!("{}: {e}", json.display()));
-    let stem = json.file_stem().unwrap().to_string_lossy().into_owned();
-    let scenario = scenario_of(&stem);
-    let sources = lfd_log::sources::load_sources(&scenario)
-        .unwrap_or_else(|e| panic!("{}: {e}", scenario.display()));
-    let model = Model::compile(&sources, None).unwrap_or_else(|e| panic!("{e}"));
-    let plan = DemoPlan::compile(&model).unwrap_or_else(|e| panic!("{e}"));
-    let demo = perceive(&plan);
-    let im = InferModel::compile(&model).unwrap_or_else(|e| panic!("{e}"));
-    let inference = infer(&model, &im, &demo).unwrap_or_else(|e| panic!("{e}"));
+    let labels = Labels::read(json).unwrap_or_else(|e| panic!("{e:#}"));
+    let scenario = scenario_path(json);
+    let (model, demo, inference) =
+        report::infer_file(&scenario).unwrap_or_else(|e| panic!("{}: {e:#}", scenario.display()));
     Take {
         action: labels.main_action.clone(),
         model,
@@ -192,46 +71,12 @@ pub(crate) fn load(json: &Path) -> Take {
     }
 }
 
-/// The naive rule's keypoints: flips of "the demonstrating hand tip within 8 cm of the nearest
-/// object's centroid".
-fn naive_keypoints_s(take: &Take, hand: &str) -> Vec<f64> {
-    let tip = if hand == "left" {
-        lfd_core::scenario::csv::joint_index("HandTipLeft")
-    } else {
-        lfd_core::scenario::csv::joint_index("HandTipRight")
-    }
-    .unwrap();
-    let mut out = Vec::new();
-    let mut prev: Option<bool> = None;
-    for f in &take.demo.frames {
-        let Some(t) = f.joints.iter().find(|j| j.joint == tip) else {
-            continue;
-        };
-        let near = f.objects.iter().any(|o| {
-            let d: f64 = (0..3)
-                .map(|a| (o.centroid_m[a] - t.position_m[a]) * (o.centroid_m[a] - t.position_m[a]))
-                .sum();
-            d.sqrt() <= 0.08
-        });
-        if prev.is_some_and(|p| p != near) {
-            out.push(f.frame_time_ns as f64 * 1e-9);
-        }
-        prev = Some(near);
-    }
-    out
-}
-
 /// The object the demonstrating hand works with (what its grasp must be of), from the labels
 /// and the tracks alone: the object that travels farthest while that hand's label is `Move`,
 /// the action or `Place`, within 15 cm of its hand tip (the other hand may move things too).
 fn tool_of(take: &Take) -> String {
-    let (segs, hand) = demonstrating(&take.labels);
-    let tip_joint = lfd_core::scenario::csv::joint_index(if hand == "left" {
-        "HandTipLeft"
-    } else {
-        "HandTipRight"
-    })
-    .unwrap();
+    let (segs, hand) = take.labels.demonstrating();
+    let tip_joint = hand.joints().tip;
     let tip = |k: usize| {
         take.demo.frames[k]
             .joints
@@ -275,9 +120,6 @@ fn name_of(m: &Model, o: Option<ObjectId>) -> String {
     o.map_or("-".into(), |o| m.object(o).name.clone())
 }
 
-/// (true positives, counted detections, truths) of one take.
-type Counts = (usize, usize, usize);
-
 /// The markdown table of the scores (as README.md shows it).
 fn table(rows: &[(String, Counts, Counts)]) -> String {
     let mut s = String::from("| take | ours: F1 (tp / counted detections / truths) | naive 8 cm rule: F1 (tp / counted / truths) |\n|---|---|---|\n");
@@ -306,24 +148,19 @@ fn table(rows: &[(String, Counts, Counts)]) -> String {
     s
 }
 
-#[test]
-fn kit_takes_contact_keypoints_beat_the_naive_rule_and_reach_the_goal() {
+/// Our and the naive rule's counts for every take of the folder.
+fn score_all() -> Vec<(String, Counts, Counts)> {
     let mut rows = Vec::new();
     for json in takes() {
         let take = load(&json);
-        let frame_time_s = |k: u32| -> f64 {
-            let k = (k as usize).min(take.demo.frames.len() - 1);
-            take.demo.frames[k].frame_time_ns as f64 * 1e-9
-        };
-        let truth = truth_of(&take.labels, &frame_time_s);
+        let truth = score::truth_of(&take.labels, &take.demo).expect("an action phase");
         let ours: Vec<f64> = take
             .inference
             .piks
             .iter()
             .map(|p| p.frame_time_ns as f64 * 1e-9)
             .collect();
-        let naive = naive_keypoints_s(&take, truth.hand);
-        let (so, sn) = (score(&ours, &truth), score(&naive, &truth));
+        let naive = score::naive_keypoints_s(&take.demo, truth.hand);
         println!(
             "{:9} truth {:?}\n          ours  {:?}\n          naive {:?}",
             take.action, truth.times_s, ours, naive
@@ -343,19 +180,54 @@ fn kit_takes_contact_keypoints_beat_the_naive_rule_and_reach_the_goal() {
                 p.new_value
             );
         }
-        rows.push((take.action.clone(), so, sn));
+        let counts = (score::score(&ours, &truth), score::score(&naive, &truth));
+        rows.push((take.action.clone(), counts.0, counts.1));
     }
+    rows
+}
+
+#[test]
+fn kit_takes_contact_keypoints_beat_the_naive_rule_and_reach_the_goal() {
+    let rows = score_all();
     let t = table(&rows);
     println!("{t}");
     let mean = rows.iter().map(|r| f1(r.1)).sum::<f64>() / rows.len() as f64;
+    let naive = rows.iter().map(|r| f1(r.2)).sum::<f64>() / rows.len() as f64;
     let worst = rows.iter().map(|r| f1(r.1)).fold(1.0, f64::min);
     assert!(mean >= 0.8, "mean contact-keypoint F1 {mean:.3} < 0.8\n{t}");
     assert!(worst >= 0.6, "a take scores F1 {worst:.3} < 0.6\n{t}");
+    assert!(
+        mean > naive,
+        "the mean F1 {mean:.3} does not beat the naive rule's {naive:.3}\n{t}"
+    );
     let readme = std::fs::read_to_string(lfd_tests::repo_root().join("README.md")).unwrap();
     assert!(
         readme.contains(&t),
         "README.md must show the dev-set table as this test computes it:\n{t}"
     );
+}
+
+/// The committed scenarios are what `import kit` writes from the takes alone: no table per take
+/// or per action, no labels (`for t in tests/data/kit/*.csv; do import kit $t -o …`).
+#[test]
+fn the_committed_kit_scenarios_are_the_importers_output() {
+    for json in takes() {
+        let out = scenario_path(&json);
+        let req = Request {
+            take: json.with_extension("csv"),
+            output: out.clone(),
+            scenarios: lfd_tests::repo_root().join("scenarios"),
+        };
+        let imported = import::import_kit(&req).unwrap_or_else(|e| panic!("{e:#}"));
+        let committed = std::fs::read_to_string(&out).unwrap();
+        assert_eq!(
+            committed,
+            imported.toml,
+            "{}: not what `import kit {}` writes: run it again (README.md, Real demonstrations)",
+            out.display(),
+            req.take.display()
+        );
+    }
 }
 
 #[test]

@@ -10,8 +10,9 @@ use lfd_core::types::Skill;
 use lfd_sim::infer::tree::{self, Features, Tree};
 use lfd_sim::infer::Inference;
 
-/// Synthetic variants per task in the training set.
-const PER_TASK: u64 = 10;
+/// Synthetic variants per task in the training set: variants 0..PER_TASK (seeds 1000..); the
+/// evaluation set of `inference` starts after them, so no demonstration is in both.
+pub(crate) const PER_TASK: u64 = 10;
 
 /// The a-priori skill of a KIT label (the demonstrating hand's; `Idle` labels nothing): the
 /// dataset's actions map onto
@@ -97,7 +98,7 @@ fn kit_rows() -> String {
     let mut out = String::new();
     for json in crate::kit::takes() {
         let take = crate::kit::load(&json);
-        let (segs, _) = crate::kit::demonstrating(&take.labels);
+        let (segs, _) = take.labels.demonstrating();
         let label_at = |k: u32| segs.iter().find(|s| s.start <= k && k <= s.end);
         let labels: Vec<Option<Skill>> = take
             .inference

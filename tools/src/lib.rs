@@ -5,6 +5,7 @@
 pub mod analyze;
 pub mod events;
 pub mod export;
+pub mod import;
 pub mod method;
 pub mod run;
 pub mod seeds_outcome;

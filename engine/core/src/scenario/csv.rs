@@ -740,6 +740,7 @@ mod tests {
                 size_m: 0.2,
             },
             estimated: Default::default(),
+            aliases: vec![],
             sources: vec![],
         };
         vec![SceneObject {

@@ -59,6 +59,12 @@ pub struct ObjectSpec {
     pub position_m: Vec3,
     #[serde(default)]
     pub yaw_rad: f64,
+    /// This object's own extents [x, y, z] (m) where they differ from its class's: `import`
+    /// writes the size it estimated from the track for an object of the `generic` class. A
+    /// cylinder takes radius = half the larger of x and y and height z; a capsule or sphere
+    /// radius = half the smallest extent and length the largest; a box the three extents.
+    #[serde(default)]
+    pub size_m: Option<Vec3>,
 }
 
 /// The task context: the goal state when the demonstration does not show one.
@@ -525,11 +531,23 @@ fn resolve_objects(
                 format!("{reach:.2} m from the robot's base: outside any workspace (≤ 3 m)"),
             ));
         }
+        let class = match o.size_m {
+            None => class.clone(),
+            Some(s) if s.iter().all(|v| v.is_finite() && *v > 0.0 && *v <= 3.0) => class.resized(s),
+            Some(_) => {
+                return Err(ScenarioError::invalid(
+                    &sf.path,
+                    &sf.text,
+                    &at("size_m"),
+                    "every extent must be finite, > 0 and ≤ 3 m".into(),
+                ))
+            }
+        };
         out.push(SceneObject {
             id: i as ObjectId,
             name: o.id.clone(),
             class_name: o.class.clone(),
-            class: class.clone(),
+            class,
             position_m: o.position_m,
             yaw_rad: o.yaw_rad,
         });

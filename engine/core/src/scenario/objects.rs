@@ -98,12 +98,35 @@ pub struct ObjectClass {
     /// Where the published values come from.
     #[serde(default)]
     pub sources: Vec<String>,
+    /// Other names the class goes by in recordings (`import` matches an object's name, or a
+    /// run of its `_`-separated words, against class names and these).
+    #[serde(default)]
+    pub aliases: Vec<String>,
 }
 
 impl ObjectClass {
     /// The initial state label.
     pub fn initial_state(&self) -> &str {
         self.states.first().map(String::as_str).unwrap_or("")
+    }
+
+    /// The class with an object's own extents [x, y, z] (m; see `ObjectSpec::size_m`).
+    pub fn resized(&self, s: crate::types::Vec3) -> ObjectClass {
+        let mut c = self.clone();
+        let (small, large) = (s[0].min(s[1]).min(s[2]), s[0].max(s[1]).max(s[2]));
+        match c.shape {
+            Shape::Cylinder => {
+                c.radius_m = 0.5 * s[0].max(s[1]);
+                c.length_m = s[2];
+            }
+            Shape::Capsule | Shape::Sphere => {
+                c.radius_m = 0.5 * small;
+                c.length_m = large;
+            }
+            Shape::Box => c.size_m = Some(s),
+        }
+        c.detection.size_m = large;
+        c
     }
 
     /// Whether `state` is one of the class's possible states.

@@ -168,6 +168,31 @@ impl DemoPlan {
         self.started.clone()
     }
 
+    /// Every frame in order, perceived as the reducer folds them (the demo stream advanced
+    /// frame by frame from position 0): what the inference sees, for tools and tests that infer
+    /// without running the whole pipeline.
+    pub fn perceive_all(&self, seed: u64) -> lfd_core::state::DemoState {
+        let started = self.started();
+        let mut pos = 0u128;
+        let mut frames = Vec::with_capacity(started.frame_count as usize);
+        for k in 0..started.frame_count {
+            let f = self.frame(k, seed, pos);
+            debug_assert!(f.rng_demo_word_pos >= pos, "the demo stream went back");
+            pos = f.rng_demo_word_pos;
+            frames.push(lfd_core::state::DemoFrame {
+                frame_time_ns: f.frame_time_ns,
+                joints: f.joints,
+                objects: f.objects,
+            });
+        }
+        lfd_core::state::DemoState {
+            source: Some(started.source),
+            frame_count: started.frame_count,
+            rate_hz: started.rate_hz,
+            frames,
+        }
+    }
+
     /// Frame `k` (0-based). Pure in (k, seed, rng_demo_word_pos): the synthetic source draws
     /// only from the demo stream at that position and returns the position after its draws; a
     /// recording draws nothing and returns the position unchanged. Past the last frame the

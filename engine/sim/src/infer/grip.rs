@@ -2,21 +2,28 @@
 //! is picked up gives ψ on at the grasp and ψ off at the release). It owns the grasp and release
 //! rules; it must not compute contacts between objects or keypoints.
 //!
-//! A *hold* is an episode in which an object is near the hand (its centroid within
-//! [`NEAR_ON_M`] of the wrist–hand-tip segment beyond its grip radius, left beyond
-//! [`NEAR_OFF_M`]) and moves with it: during the episode the object travels faster than
-//! [`V_MOVING_M_PER_S`] while it is nearer this hand than the other one. An object near a hand
-//! that never moves is only touched (the contact detector judges it against its surface).
-//! - The grasp is dated at the onset of the object's motion: from its first fast frame back
+//! A hand holds an object while the object moves *with* it (rigid co-motion), whatever the
+//! distance from the hand to the object's centroid: a long tool held at its handle, a container
+//! carried by its rim, one object held by both hands. An object is *carried* by a hand at a
+//! frame when it moves faster than [`V_MOVING_M_PER_S`], lies within the hand's reach of it
+//! (its centroid within [`NEAR_ON_M`] of the wrist–hand-tip segment beyond its grip radius and
+//! half its length, left beyond [`NEAR_OFF_M`]) and keeps its distances to the hand: over the
+//! speed window, the wrist's and the hand segment's distances to the centroid change by less
+//! than [`CO_MOTION_FRACTION`] of the centroid's own displacement (a rigid motion keeps every
+//! distance; an object passing a hand, or carried by the other one, does not). A *hold* is an
+//! episode of a reach run with carried frames. An object near a hand that never moves is only
+//! touched (the contact detector judges it against its surface). Both hands may hold one
+//! object.
+//! - The grasp is dated at the onset of the object's motion: from its first carried frame back
 //!   while it still moves faster than the onset speed (the larger of [`V_ONSET_M_PER_S`] and
 //!   three times the speed noise of its own track).
 //! - The release is dated where the hand leaves the object at rest: after the object's last
-//!   motion, the first frame whose hand–object distance exceeds the distance it was held at
-//!   (median over the hold) by [`RELEASE_SEPARATION_M`].
+//!   carried frame, the first frame whose hand–object distance exceeds the distance it was held
+//!   at (median over the hold) by [`RELEASE_SEPARATION_M`].
 //!
 //! Speeds are central differences over ±[`SPEED_HALF_S`], so every rate from 10 to 60 Hz is
 //! treated alike. A tool held from the first frame (the demonstration starts with it in the
-//! hand) is held from frame 0.
+//! hand, within [`NEAR_ON_M`] of its fingers) is held from frame 0.
 
 use lfd_core::scenario::objects::{ObjectClass, ObjectKind};
 use lfd_core::types::ObjectId;
@@ -26,7 +33,8 @@ use super::pik::frames_of;
 use super::signal;
 
 pub use super::thresholds::{
-    NEAR_OFF_M, NEAR_ON_M, RELEASE_SEPARATION_M, SPEED_HALF_S, V_MOVING_M_PER_S, V_ONSET_M_PER_S,
+    CO_MOTION_FRACTION, NEAR_OFF_M, NEAR_ON_M, RELEASE_SEPARATION_M, SPEED_HALF_S,
+    V_MOVING_M_PER_S, V_ONSET_M_PER_S,
 };
 
 /// One hand's tracks (smoothed), for the hold detector.
@@ -39,6 +47,26 @@ pub struct HandTracks<'a> {
 /// Distance from a centroid to a hand's wrist–tip segment less the object's grip radius.
 pub fn reach_m(class: &ObjectClass, c: &V3, wrist: &V3, tip: &V3) -> f64 {
     (c - geometry::closest_on_segment(wrist, tip, c).0).norm() - geometry::contact_scale_m(class)
+}
+
+/// How far beyond its grip radius a hand may hold an object from its centroid: half its
+/// length less that radius (a long tool is held anywhere along it).
+fn along_m(class: &ObjectClass) -> f64 {
+    (0.5 * geometry::extent_m(class) - geometry::contact_scale_m(class)).max(0.0)
+}
+
+/// Per frame: the object keeps its distances to the hand while it moves (see the module doc).
+fn co_moving(c: &[V3], hand: &HandTracks<'_>, reach: &[f64], half: usize) -> Vec<bool> {
+    let n = c.len();
+    let dw: Vec<f64> = (0..n).map(|k| (c[k] - hand.wrist[k]).norm()).collect();
+    (0..n)
+        .map(|k| {
+            let (a, b) = (k.saturating_sub(half), (k + half).min(n - 1));
+            let moved = (c[b] - c[a]).norm();
+            let change = (dw[b] - dw[a]).abs() + (reach[b] - reach[a]).abs();
+            change < CO_MOTION_FRACTION * moved
+        })
+        .collect()
 }
 
 /// Central-difference speed of a track (m/s).
@@ -62,7 +90,7 @@ fn holds_of(
     near: &[bool],
     speed: &[f64],
     reach: &[f64],
-    nearer_other: &[bool],
+    with_hand: &[bool],
     v_onset: f64,
 ) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
@@ -70,7 +98,7 @@ fn holds_of(
         if !is_near {
             continue;
         }
-        let carried = |k: usize| speed[k] > V_MOVING_M_PER_S && !nearer_other[k];
+        let carried = |k: usize| speed[k] > V_MOVING_M_PER_S && with_hand[k];
         let Some(first) = (a..=b).find(|&k| carried(k)) else {
             continue;
         };
@@ -79,8 +107,10 @@ fn holds_of(
         while g > a && speed[g - 1] > v_onset {
             g -= 1;
         }
-        if a == 0 {
-            // In the hand from the first frame: never seen being picked up.
+        if a == 0 && reach[0] <= NEAR_ON_M {
+            // In the fingers from the first frame: never seen being picked up. (A long tool
+            // within the hand's reach along it at frame 0 is not yet held: its grasp is the
+            // onset of its motion.)
             g = 0;
         }
         let mut held: Vec<f64> = reach[g..=last].to_vec();
@@ -96,9 +126,7 @@ fn holds_of(
     out
 }
 
-/// Per frame, the object `hand` holds (the nearest when several are held). `other` is the other
-/// hand when it is tracked: an object nearer it is not carried by `hand`.
-#[allow(clippy::too_many_arguments)]
+/// Per frame, the object `hand` holds (the nearest when several are held).
 pub fn held_objects(
     classes: &[&ObjectClass],
     centroids: &[Vec<V3>],
@@ -106,7 +134,6 @@ pub fn held_objects(
     t_s: &[f64],
     rate_hz: f64,
     hand: &HandTracks<'_>,
-    other: Option<&HandTracks<'_>>,
 ) -> Vec<Option<ObjectId>> {
     let n = t_s.len();
     let half = frames_of(SPEED_HALF_S, rate_hz);
@@ -119,16 +146,13 @@ pub fn held_objects(
         let reach: Vec<f64> = (0..n)
             .map(|k| reach_m(class, &c[k], &hand.wrist[k], &hand.tip[k]))
             .collect();
-        let nearer_other: Vec<bool> = (0..n)
-            .map(|k| {
-                other.is_some_and(|h| reach_m(class, &c[k], &h.wrist[k], &h.tip[k]) < reach[k])
-            })
-            .collect();
-        let near = signal::hysteresis(&reach, NEAR_ON_M, NEAR_OFF_M);
+        let with_hand = co_moving(c, hand, &reach, half);
+        let beyond: Vec<f64> = reach.iter().map(|r| r - along_m(class)).collect();
+        let near = signal::hysteresis(&beyond, NEAR_ON_M, NEAR_OFF_M);
         let speed = speeds(c, t_s, half);
         let dt = 2.0 * half as f64 / rate_hz;
         let v_onset = V_ONSET_M_PER_S.max(3.0 * std::f64::consts::SQRT_2 * object_noise_m[o] / dt);
-        for (g, r) in holds_of(&near, &speed, &reach, &nearer_other, v_onset) {
+        for (g, r) in holds_of(&near, &speed, &reach, &with_hand, v_onset) {
             for k in g..r {
                 if held[k].is_none_or(|(_, d)| reach[k] < d) {
                     held[k] = Some((o as ObjectId, reach[k]));
@@ -168,6 +192,7 @@ mod tests {
                 size_m: 0.15,
             },
             estimated: Default::default(),
+            aliases: vec![],
             sources: vec![],
         }
     }
@@ -201,7 +226,7 @@ mod tests {
             wrist: &wrist,
             tip: &hand,
         };
-        let held = held_objects(&[&class], &[obj], &[0.0], &t, 10.0, &h, None);
+        let held = held_objects(&[&class], &[obj], &[0.0], &t, 10.0, &h);
         let first = held.iter().position(Option::is_some).unwrap();
         let last = held.iter().rposition(Option::is_some).unwrap();
         assert!((9..=10).contains(&first), "grasp at {first}: {held:?}");

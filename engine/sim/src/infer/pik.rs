@@ -18,8 +18,15 @@
 //!   ψ is on. A grasp is ψ on, a release ψ off. A hand holding a tool touches the world only
 //!   through the tool.
 //! - φ(o), for every object o (a held tool along the direction it points): contact between o
-//!   and its nearest other object, by the gap between their surfaces. Its flips are keypoints
+//!   and its nearest other object, by the gap between their surfaces. An object the other hand
+//!   holds is an object like any other (the held target of a tool); a tool or a piece of
+//!   produce in either hand points along the grip (from that hand through its centroid). Its flips are keypoints
 //!   when o is in the ROI: within [`ROI_RADIUS_M`] of the hand.
+//!
+//! Motion capture (`centroids = "markers"`): the mean of an object's markers lies off its
+//! shape's centre; its height above the centre is measured where the object rests at the
+//! first frame it is tracked (the scene's position of it, on its support) and taken off the
+//! whole track, so a bottle's markers near its top do not raise its modelled top.
 //!
 //! Debounce (against Kinect jitter, marker noise and dropouts), the same for every contact
 //! signal: the gap signal (signed, from the smoothed tracks) is median-filtered; contact is
@@ -86,6 +93,8 @@ pub struct Tracks {
     /// Per object: debounced φ and its partner per frame.
     pub phi: Vec<Vec<bool>>,
     pub partner: Vec<Vec<Option<ObjectId>>>,
+    /// Per pair of objects (o, p): their debounced contact per frame (false for o = p).
+    pub pair: Vec<Vec<Vec<bool>>>,
     /// Measured noise σ (m, raw, per axis) of the effector point and of each centroid.
     pub effector_noise_m: f64,
     pub object_noise_m: Vec<f64>,
@@ -166,6 +175,12 @@ fn tool_dir(w: &V3, h: &V3, t: &V3, c: &V3) -> V3 {
     }
 }
 
+/// Whether a held object points along the grip (a tool or a piece of produce, which lie along
+/// their length; a container stays upright in the hand).
+fn points_along(c: &lfd_core::scenario::ObjectClass) -> bool {
+    matches!(c.kind, ObjectKind::Tool | ObjectKind::Produce)
+}
+
 /// Builds the tracks and features of `demo`.
 pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
     let n = demo.frames.len();
@@ -204,12 +219,6 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
             states[d.object as usize][k] = d.state.clone();
         }
     }
-    let centroids: Vec<Vec<V3>> = (0..no)
-        .map(|o| match signal::fill(&t_s, &raw_c[o]) {
-            Some(v) => smooth(&v),
-            None => vec![V3::from(model.objects[o].position_m); n],
-        })
-        .collect();
     let object_noise_m: Vec<f64> = raw_c
         .iter()
         .map(|c| signal::noise_sigma(c).unwrap_or(0.0))
@@ -221,6 +230,21 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         .demo
         .recording_format()
         .is_some_and(|f| f.centroids == Centroids::Markers);
+    let centroids: Vec<Vec<V3>> = (0..no)
+        .map(|o| match signal::fill(&t_s, &raw_c[o]) {
+            Some(v) => {
+                let mut v = smooth(&v);
+                if let Some(dz) = markers
+                    .then(|| marker_height_m(model, o, &v, &raw_c[o]))
+                    .flatten()
+                {
+                    v.iter_mut().for_each(|p| p.z -= dz);
+                }
+                v
+            }
+            None => vec![V3::from(model.objects[o].position_m); n],
+        })
+        .collect();
     let marker_err = |c: &lfd_core::scenario::ObjectClass| {
         if markers {
             MARKER_CENTROID_FRACTION * geometry::extent_m(c)
@@ -238,26 +262,10 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         wrist: &h.wrist,
         tip: &h.tip,
     });
-    let held = grip::held_objects(
-        &classes,
-        &centroids,
-        &object_noise_m,
-        &t_s,
-        rate_hz,
-        &mine,
-        theirs.as_ref(),
-    );
-    let other_held = match (&other, &theirs) {
-        (Some(_), Some(h)) => grip::held_objects(
-            &classes,
-            &centroids,
-            &object_noise_m,
-            &t_s,
-            rate_hz,
-            h,
-            Some(&mine),
-        ),
-        _ => vec![None; n],
+    let held = grip::held_objects(&classes, &centroids, &object_noise_m, &t_s, rate_hz, &mine);
+    let other_held = match &theirs {
+        Some(h) => grip::held_objects(&classes, &centroids, &object_noise_m, &t_s, rate_hz, h),
+        None => vec![None; n],
     };
     let held_tool = |k: usize| held[k].filter(|&o| classes[o as usize].kind == ObjectKind::Tool);
     let effector: Vec<V3> = (0..n)
@@ -292,11 +300,21 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
             (0..n)
                 .map(|k| {
                     let c = centroids[o][k];
-                    match held_tool(k) {
-                        Some(id) if id as usize == o => geometry::held_tool_shape(
+                    let by_other = other.as_ref().filter(|_| {
+                        other_held[k] == Some(o as ObjectId) && points_along(classes[o])
+                    });
+                    match (held_tool(k), by_other) {
+                        (Some(id), _) if id as usize == o => geometry::held_tool_shape(
                             classes[o],
                             c,
                             tool_dir(&wrist[k], &hand[k], &tip[k], &c),
+                        ),
+                        // The other hand's grip turns what it holds: a cucumber lifted by one
+                        // end points from that hand through its centroid.
+                        (_, Some(h)) => geometry::held_tool_shape(
+                            classes[o],
+                            c,
+                            tool_dir(&h.wrist[k], &h.hand[k], &h.tip[k], &c),
                         ),
                         _ => geometry::object_shape(classes[o], c, model.objects[o].yaw_rad),
                     }
@@ -365,7 +383,7 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
     }
     signal::remove_short_runs(&mut psi, dwell);
 
-    let (phi, partner) = phi_of(
+    let (phi, partner, pair) = phi_of(
         &shapes,
         &classes,
         &object_noise_m,
@@ -395,17 +413,38 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         psi_object,
         phi,
         partner,
+        pair,
         effector_noise_m,
         object_noise_m,
         psi_thresholds_m,
     })
 }
 
-/// φ and the partner per object and frame.
-type PhiTracks = (Vec<Vec<bool>>, Vec<Vec<Option<ObjectId>>>);
+/// How far an object's marker centroid lies above its shape's centre, from the first frame it
+/// is tracked at, where the scene has it resting (its position in the scenario: on its support,
+/// see `import`): None when the scene puts it elsewhere than the take (farther than half its
+/// size across) or the offset is larger than the object itself.
+fn marker_height_m(model: &Model, o: usize, smoothed: &[V3], raw: &[Option<V3>]) -> Option<f64> {
+    let k0 = raw.iter().position(Option::is_some)?;
+    let at = smoothed[k0];
+    let scene = V3::from(model.objects[o].position_m);
+    let extent = geometry::extent_m(&model.objects[o].class);
+    let (dx, dy) = (at.x - scene.x, at.y - scene.y);
+    let across = (dx * dx + dy * dy).sqrt();
+    let dz = at.z - scene.z;
+    (across <= 0.5 * extent && dz.abs() <= extent).then_some(dz)
+}
 
-/// φ per object: its contact with its nearest other object (by gap between the shapes), with
-/// the partner per frame. The hand is no object here.
+/// φ, the partner per object and frame, and the contact of every pair.
+type PhiTracks = (
+    Vec<Vec<bool>>,
+    Vec<Vec<Option<ObjectId>>>,
+    Vec<Vec<Vec<bool>>>,
+);
+
+/// Contact of every pair of objects (o, p) per frame, by the gap between their shapes,
+/// debounced with the pair's thresholds (see the module doc); φ(o) is o touching any other
+/// object, its partner the nearest it touches (else the nearest). The hand is no object here.
 #[allow(clippy::too_many_arguments)]
 fn phi_of(
     shapes: &[Vec<Shape>],
@@ -416,51 +455,50 @@ fn phi_of(
     (med, mean, dwell): (usize, usize, usize),
 ) -> PhiTracks {
     let no = shapes.len();
+    let mut raw = vec![vec![vec![FAR_M; n]; no]; no];
+    let mut pair = vec![vec![vec![false; n]; no]; no];
+    for o in 0..no {
+        for p in o + 1..no {
+            let g: Vec<f64> = (0..n)
+                .map(|k| geometry::gap(&shapes[o][k], &shapes[p][k]))
+                .collect();
+            let (co, cp) = (classes[o], classes[p]);
+            let sigma = (object_noise_m[o] * object_noise_m[o]
+                + object_noise_m[p] * object_noise_m[p])
+                .sqrt()
+                / ((2 * mean + 1) as f64).sqrt();
+            let on = BASE_M
+                + SIZE_FRACTION
+                    * 0.5
+                    * (geometry::contact_scale_m(co) + geometry::contact_scale_m(cp))
+                + marker_err(co)
+                + marker_err(cp)
+                + NOISE_K * sigma;
+            let off = on + HYST_M + NOISE_K * sigma;
+            let c = signal::debounce(&signal::median_filter(&g, med), on, off, dwell);
+            pair[o][p] = c.clone();
+            pair[p][o] = c;
+            raw[o][p] = g.clone();
+            raw[p][o] = g;
+        }
+    }
     let mut phi: Vec<Vec<bool>> = Vec::with_capacity(no);
     let mut partner: Vec<Vec<Option<ObjectId>>> = Vec::with_capacity(no);
     for o in 0..no {
-        let mut raw = vec![FAR_M; n];
-        let mut part = vec![None; n];
-        for k in 0..n {
-            for p in 0..no {
-                if p == o {
-                    continue;
-                }
-                let g = geometry::gap(&shapes[o][k], &shapes[p][k]);
-                if g < raw[k] {
-                    raw[k] = g;
-                    part[k] = Some(p as ObjectId);
-                }
-            }
-        }
-        let g = signal::median_filter(&raw, med);
-        let partner_scale = part
-            .iter()
-            .flatten()
-            .map(|p| geometry::contact_scale_m(classes[*p as usize]))
-            .fold(0.0, f64::max);
-        let partner_err = part
-            .iter()
-            .flatten()
-            .map(|p| marker_err(classes[*p as usize]))
-            .fold(0.0, f64::max);
-        let noise = part
-            .iter()
-            .flatten()
-            .map(|p| object_noise_m[*p as usize])
-            .fold(0.0, f64::max);
-        let sigma = (object_noise_m[o] * object_noise_m[o] + noise * noise).sqrt()
-            / ((2 * mean + 1) as f64).sqrt();
-        let on = BASE_M
-            + SIZE_FRACTION * 0.5 * (geometry::contact_scale_m(classes[o]) + partner_scale)
-            + marker_err(classes[o])
-            + partner_err
-            + NOISE_K * sigma;
-        let off = on + HYST_M + NOISE_K * sigma;
-        phi.push(signal::debounce(&g, on, off, dwell));
-        partner.push(part);
+        phi.push((0..n).map(|k| (0..no).any(|p| pair[o][p][k])).collect());
+        partner.push(
+            (0..n)
+                .map(|k| {
+                    let touching = (0..no).any(|p| pair[o][p][k]);
+                    (0..no)
+                        .filter(|&p| p != o && (!touching || pair[o][p][k]))
+                        .min_by(|&a, &b| raw[o][a][k].total_cmp(&raw[o][b][k]).then(a.cmp(&b)))
+                        .map(|p| p as ObjectId)
+                })
+                .collect(),
+        );
     }
-    (phi, partner)
+    (phi, partner, pair)
 }
 
 /// Per frame: a tool grasped in the demonstration is being carried (not yet or no longer
@@ -513,6 +551,35 @@ fn near_own_grip(tr: &Tracks, o: usize, k: usize) -> bool {
     })
 }
 
+/// Every flip of a pair's contact: (object, partner, frame), both orders of a pair.
+fn pair_flips(tr: &Tracks) -> Vec<(usize, usize, usize)> {
+    let no = tr.pair.len();
+    let mut out = Vec::new();
+    for o in 0..no {
+        for p in (0..no).filter(|&p| p != o) {
+            let c = &tr.pair[o][p];
+            // A contact counts where p is o's partner: the nearest object it touches once the
+            // contact is made, or touched just before it broke. A second contact that makes
+            // or breaks while o rests on a nearer one (a peeler on a cucumber coming within
+            // the tracker's noise of the board under it) is no new interaction.
+            let id = Some(p as ObjectId);
+            let counts = |k: usize| {
+                if c[k] {
+                    tr.partner[o][k] == id
+                } else {
+                    tr.partner[o][k - 1] == id
+                }
+            };
+            out.extend(
+                (1..tr.n)
+                    .filter(|&k| c[k] != c[k - 1] && counts(k))
+                    .map(|k| (o, p, k)),
+            );
+        }
+    }
+    out
+}
+
 /// The keypoints of the tracks, 1-based, in frame order.
 pub fn keypoints(tr: &Tracks) -> Vec<PikDetected> {
     let n = tr.n;
@@ -540,11 +607,9 @@ pub fn keypoints(tr: &Tracks) -> Vec<PikDetected> {
         }
     }
     let dwell = frames_of(DWELL_S, tr.rate_hz);
-    for (o, phi) in tr.phi.iter().enumerate() {
-        for k in 1..n {
-            if phi[k] == phi[k - 1] {
-                continue;
-            }
+    for (o, p, k) in pair_flips(tr) {
+        {
+            let phi = &tr.pair[o][p];
             let lo = k.saturating_sub(dwell);
             let hi = (k + dwell).min(n - 1);
             // The hand interacts through what it holds: then only the held object's φ counts
@@ -560,13 +625,7 @@ pub fn keypoints(tr: &Tracks) -> Vec<PikDetected> {
             if !in_roi {
                 continue;
             }
-            let p = if phi[k] {
-                tr.partner[o][k]
-            } else {
-                tr.partner[o][k - 1]
-            };
-            let mut objects = vec![o as ObjectId];
-            objects.extend(p);
+            let objects = vec![o as ObjectId, p as ObjectId];
             flips.push(Flip {
                 frame: k,
                 feature: ContactFeature::Phi,

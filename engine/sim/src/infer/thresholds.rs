@@ -48,6 +48,11 @@ pub const NEAR_OFF_M: f64 = 0.10;
 /// An object moving faster than this is carried (m/s; a hand carrying something moves at
 /// 0.1–1 m/s, marker noise at rest is below 0.01 m/s).
 pub const V_MOVING_M_PER_S: f64 = 0.05;
+/// A carried object's distances to the hand change by less than this fraction of its own
+/// displacement (estimate: a rigid hold keeps them exactly; marker noise and a regrip change
+/// them by millimetres against centimetres of travel; an object the hand passes or the other
+/// hand carries changes them by about its displacement).
+pub const CO_MOTION_FRACTION: f64 = 0.5;
 /// Lowest onset speed of a grasp (m/s).
 pub const V_ONSET_M_PER_S: f64 = 0.015;
 /// How far the hand must move off the object at rest to have let go (m).
