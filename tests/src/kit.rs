@@ -141,7 +141,7 @@ fn table(rows: &[(String, Counts, Counts)]) -> String {
     }
     let k = rows.len() as f64;
     s.push_str(&format!(
-        "| **mean** | **{:.2}** | **{:.2}** |\n",
+        "| **mean** | **{:.3}** | **{:.3}** |\n",
         so / k,
         sn / k
     ));
@@ -194,12 +194,23 @@ fn kit_takes_contact_keypoints_beat_the_naive_rule_and_reach_the_goal() {
     let mean = rows.iter().map(|r| f1(r.1)).sum::<f64>() / rows.len() as f64;
     let naive = rows.iter().map(|r| f1(r.2)).sum::<f64>() / rows.len() as f64;
     let worst = rows.iter().map(|r| f1(r.1)).fold(1.0, f64::min);
-    assert!(mean >= 0.8, "mean contact-keypoint F1 {mean:.3} < 0.8\n{t}");
+    assert!(
+        mean >= 0.84,
+        "mean contact-keypoint F1 {mean:.3} < 0.84\n{t}"
+    );
     assert!(worst >= 0.6, "a take scores F1 {worst:.3} < 0.6\n{t}");
     assert!(
         mean > naive,
         "the mean F1 {mean:.3} does not beat the naive rule's {naive:.3}\n{t}"
     );
+    for (take, o, n) in &rows {
+        assert!(
+            f1(*o) >= f1(*n),
+            "{take}: F1 {:.3} below the naive rule's {:.3}\n{t}",
+            f1(*o),
+            f1(*n)
+        );
+    }
     let readme = std::fs::read_to_string(lfd_tests::repo_root().join("README.md")).unwrap();
     assert!(
         readme.contains(&t),

@@ -7,6 +7,7 @@ mod fuzz_regressions;
 mod golden;
 mod inference;
 mod kit;
+mod kit_thresholds;
 mod kit_variants;
 mod learning;
 mod physics;

@@ -35,18 +35,18 @@ fn every_kit_take_loads_from_its_own_csv_into_the_base_frame() {
         let started = plan.started();
         assert!((started.rate_hz - 10.0).abs() < 1e-9, "{}", path.display());
         assert!(started.frame_count >= 70, "{}", path.display());
-        let fmt = model.spec.demo.recording_format().unwrap();
-        let anchor = model
-            .object_by_name(fmt.align_object.as_deref().unwrap())
-            .unwrap();
+        // `import` puts the take into the base frame (rotate_z_deg, translate_m) so that the
+        // task object's first centroid lies where the scene has it across the table (its
+        // height is its support's: the markers' height above its centre is the inference's).
+        let anchor = model.object(model.task_object);
         let f0 = plan.frame(0, 1, 0);
         let c = f0
             .objects
             .iter()
             .find(|d| d.object == anchor.id)
-            .expect("the aligned object is detected in the first frame")
+            .expect("the task object is detected in the first frame")
             .centroid_m;
-        for a in 0..3 {
+        for a in 0..2 {
             // The scenario's position is written to 0.1 mm.
             assert!(
                 (c[a] - anchor.position_m[a]).abs() < 1e-4,
@@ -116,8 +116,8 @@ fn a_take_read_wrongly_is_refused_with_what_to_do() {
         "{e}"
     );
     let e = stir_with(
-        "align_object = \"cup_large\"",
-        "align_object = \"cup\"",
+        "translate_m = [",
+        "align_object = \"cup\"\n# translate_m = [",
         &same,
     );
     assert!(e.contains("demo.align_object: no object `cup`"), "{e}");

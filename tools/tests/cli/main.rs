@@ -7,6 +7,7 @@ mod bad_input;
 mod contract;
 mod crash;
 mod export;
+mod import;
 mod output;
 mod readme;
 mod report_browser;
@@ -64,6 +65,7 @@ pub fn bin(name: &str, args: &[&str]) -> Output {
         "seeds" => env!("CARGO_BIN_EXE_seeds"),
         "analyze" => env!("CARGO_BIN_EXE_analyze"),
         "export" => env!("CARGO_BIN_EXE_export"),
+        "import" => env!("CARGO_BIN_EXE_import"),
         other => panic!("no binary named {other} in lfd-tools"),
     };
     Command::new(exe)

@@ -1,5 +1,5 @@
 //! README.md's examples are a test (issue 19): every command of the `sh` blocks of its sections
-//! "Looking at a run", "analyze" and "export" runs on the default run, in that order, and must
+//! "Looking at a run", "analyze", "export" and "Real demonstrations" runs on the default run, in that order, and must
 //! exit 0; an output block marked `<!-- output of: TOOL ARGS -->` must be exactly what that
 //! command prints. The commands are read from README.md itself, so editing the README is
 //! enough to change what is tested; `LFD_README_EXAMPLES=write` rewrites the output blocks from
@@ -12,7 +12,12 @@
 use super::*;
 
 /// The sections whose commands are checked (the start of their `## ` headings).
-const SECTIONS: [&str; 3] = ["## Looking at a run", "## analyze", "## export"];
+const SECTIONS: [&str; 4] = [
+    "## Looking at a run",
+    "## analyze",
+    "## export",
+    "## Real demonstrations",
+];
 const OUTPUT_MARK: &str = "<!-- output of: ";
 
 /// One command of a README `sh` block: the binary and its arguments.
@@ -125,6 +130,7 @@ fn run_in(dir: &Path, ex: &Example) -> Output {
         "export" => env!("CARGO_BIN_EXE_export"),
         "robot" => env!("CARGO_BIN_EXE_robot"),
         "seeds" => env!("CARGO_BIN_EXE_seeds"),
+        "import" => env!("CARGO_BIN_EXE_import"),
         other => panic!("README.md runs `{other}`, which lfd-tools does not build"),
     };
     Command::new(exe)

@@ -7,10 +7,11 @@
 //! carried by its rim, one object held by both hands. An object is *carried* by a hand at a
 //! frame when it moves faster than [`V_MOVING_M_PER_S`], lies within the hand's reach of it
 //! (its centroid within [`NEAR_ON_M`] of the wrist–hand-tip segment beyond its grip radius and
-//! half its length, left beyond [`NEAR_OFF_M`]) and keeps its distances to the hand: over the
-//! speed window, the wrist's and the hand segment's distances to the centroid change by less
-//! than [`CO_MOTION_FRACTION`] of the centroid's own displacement (a rigid motion keeps every
-//! distance; an object passing a hand, or carried by the other one, does not). A *hold* is an
+//! half its length, left beyond [`NEAR_OFF_M`]) and keeps its distance to the hand: over the
+//! speed window, the distance from the wrist–hand-tip segment to the centroid changes by less
+//! than [`CO_MOTION_FRACTION`] of the centroid's own displacement (a rigid motion keeps it,
+//! a twist of the wrist about a lid's axis too; an object passing a hand, or carried by the
+//! other one, does not). A *hold* is an
 //! episode of a reach run with carried frames. An object near a hand that never moves is only
 //! touched (the contact detector judges it against its surface). Both hands may hold one
 //! object.
@@ -33,7 +34,7 @@ use super::pik::frames_of;
 use super::signal;
 
 pub use super::thresholds::{
-    CO_MOTION_FRACTION, NEAR_OFF_M, NEAR_ON_M, RELEASE_SEPARATION_M, SPEED_HALF_S,
+    Thresholds, CO_MOTION_FRACTION, NEAR_OFF_M, NEAR_ON_M, RELEASE_SEPARATION_M, SPEED_HALF_S,
     V_MOVING_M_PER_S, V_ONSET_M_PER_S,
 };
 
@@ -55,16 +56,14 @@ fn along_m(class: &ObjectClass) -> f64 {
     (0.5 * geometry::extent_m(class) - geometry::contact_scale_m(class)).max(0.0)
 }
 
-/// Per frame: the object keeps its distances to the hand while it moves (see the module doc).
-fn co_moving(c: &[V3], hand: &HandTracks<'_>, reach: &[f64], half: usize) -> Vec<bool> {
+/// Per frame: the object keeps its distance to the hand while it moves (see the module doc).
+fn co_moving(c: &[V3], reach: &[f64], half: usize, fraction: f64) -> Vec<bool> {
     let n = c.len();
-    let dw: Vec<f64> = (0..n).map(|k| (c[k] - hand.wrist[k]).norm()).collect();
     (0..n)
         .map(|k| {
             let (a, b) = (k.saturating_sub(half), (k + half).min(n - 1));
             let moved = (c[b] - c[a]).norm();
-            let change = (dw[b] - dw[a]).abs() + (reach[b] - reach[a]).abs();
-            change < CO_MOTION_FRACTION * moved
+            (reach[b] - reach[a]).abs() < fraction * moved
         })
         .collect()
 }
@@ -92,13 +91,14 @@ fn holds_of(
     reach: &[f64],
     with_hand: &[bool],
     v_onset: f64,
+    th: &Thresholds,
 ) -> Vec<(usize, usize)> {
     let mut out = Vec::new();
     for (a, b, is_near) in signal::runs(near) {
         if !is_near {
             continue;
         }
-        let carried = |k: usize| speed[k] > V_MOVING_M_PER_S && with_hand[k];
+        let carried = |k: usize| speed[k] > th.v_moving_m_per_s && with_hand[k];
         let Some(first) = (a..=b).find(|&k| carried(k)) else {
             continue;
         };
@@ -107,7 +107,7 @@ fn holds_of(
         while g > a && speed[g - 1] > v_onset {
             g -= 1;
         }
-        if a == 0 && reach[0] <= NEAR_ON_M {
+        if a == 0 && reach[0] <= th.near_on_m {
             // In the fingers from the first frame: never seen being picked up. (A long tool
             // within the hand's reach along it at frame 0 is not yet held: its grasp is the
             // onset of its motion.)
@@ -117,7 +117,7 @@ fn holds_of(
         held.sort_by(f64::total_cmp);
         let d_hold = held[held.len() / 2];
         let mut r = last;
-        while r <= b && reach[r] <= d_hold + RELEASE_SEPARATION_M {
+        while r <= b && reach[r] <= d_hold + th.release_separation_m {
             r += 1;
         }
         // A hold reaching the end of the run ends with it (the object left the hand's reach).
@@ -134,9 +134,10 @@ pub fn held_objects(
     t_s: &[f64],
     rate_hz: f64,
     hand: &HandTracks<'_>,
+    th: &Thresholds,
 ) -> Vec<Option<ObjectId>> {
     let n = t_s.len();
-    let half = frames_of(SPEED_HALF_S, rate_hz);
+    let half = frames_of(th.speed_half_s, rate_hz);
     let mut held: Vec<Option<(ObjectId, f64)>> = vec![None; n];
     for (o, class) in classes.iter().enumerate() {
         if class.kind == ObjectKind::Fixture {
@@ -146,13 +147,15 @@ pub fn held_objects(
         let reach: Vec<f64> = (0..n)
             .map(|k| reach_m(class, &c[k], &hand.wrist[k], &hand.tip[k]))
             .collect();
-        let with_hand = co_moving(c, hand, &reach, half);
+        let with_hand = co_moving(c, &reach, half, th.co_motion_fraction);
         let beyond: Vec<f64> = reach.iter().map(|r| r - along_m(class)).collect();
-        let near = signal::hysteresis(&beyond, NEAR_ON_M, NEAR_OFF_M);
+        let near = signal::hysteresis(&beyond, th.near_on_m, th.near_off_m);
         let speed = speeds(c, t_s, half);
         let dt = 2.0 * half as f64 / rate_hz;
-        let v_onset = V_ONSET_M_PER_S.max(3.0 * std::f64::consts::SQRT_2 * object_noise_m[o] / dt);
-        for (g, r) in holds_of(&near, &speed, &reach, &with_hand, v_onset) {
+        let v_onset = th
+            .v_onset_m_per_s
+            .max(3.0 * std::f64::consts::SQRT_2 * object_noise_m[o] / dt);
+        for (g, r) in holds_of(&near, &speed, &reach, &with_hand, v_onset, th) {
             for k in g..r {
                 if held[k].is_none_or(|(_, d)| reach[k] < d) {
                     held[k] = Some((o as ObjectId, reach[k]));
@@ -226,10 +229,94 @@ mod tests {
             wrist: &wrist,
             tip: &hand,
         };
-        let held = held_objects(&[&class], &[obj], &[0.0], &t, 10.0, &h);
+        let held = held_objects(
+            &[&class],
+            &[obj],
+            &[0.0],
+            &t,
+            10.0,
+            &h,
+            &Thresholds::DEFAULT,
+        );
         let first = held.iter().position(Option::is_some).unwrap();
         let last = held.iter().rposition(Option::is_some).unwrap();
         assert!((9..=10).contains(&first), "grasp at {first}: {held:?}");
         assert!((24..=25).contains(&last), "release after {last}: {held:?}");
+    }
+
+    fn rolling_pin() -> ObjectClass {
+        ObjectClass {
+            radius_m: 0.025,
+            length_m: 0.45,
+            ..tool()
+        }
+    }
+
+    #[test]
+    fn both_hands_hold_a_long_tool_at_its_handles_and_a_hand_moving_away_holds_nothing() {
+        // 10 Hz: a 45 cm pin rests (0–9), is rolled 30 cm out and back by two hands at its
+        // handles 15 cm either side of its centroid (10–29), rests again; a third hand that starts
+        // beside it moves away from it at 30 cm/s while it rolls.
+        let t: Vec<f64> = (0..40).map(|k| k as f64 * 0.1).collect();
+        let x = |k: usize| {
+            let s = (k as f64 - 10.0).clamp(0.0, 20.0);
+            0.5 + 0.03 * if s <= 10.0 { s } else { 20.0 - s }
+        };
+        let pin: Vec<V3> = (0..40).map(|k| V3::new(x(k), 0.0, 0.0)).collect();
+        let hand_at = |dy: f64| -> (Vec<V3>, Vec<V3>) {
+            let tip: Vec<V3> = (0..40)
+                .map(|k| {
+                    let rest = if (8..32).contains(&k) { 0.0 } else { 0.12 };
+                    V3::new(x(k) - 0.02, dy, 0.03 + rest)
+                })
+                .collect();
+            (
+                tip.iter().map(|p| p + V3::new(-0.08, 0.0, 0.0)).collect(),
+                tip,
+            )
+        };
+        let class = rolling_pin();
+        for dy in [0.15, -0.15] {
+            let (wrist, tip) = hand_at(dy);
+            let h = HandTracks {
+                wrist: &wrist,
+                tip: &tip,
+            };
+            let held = held_objects(
+                &[&class],
+                &[pin.clone()],
+                &[0.0],
+                &t,
+                10.0,
+                &h,
+                &Thresholds::DEFAULT,
+            );
+            assert!(
+                (11..=28).all(|k| held[k] == Some(0)),
+                "the hand at y {dy} holds the pin while it rolls: {held:?}"
+            );
+            assert!(held[0].is_none() && held[39].is_none(), "{held:?}");
+        }
+        let tip: Vec<V3> = (0..40)
+            .map(|k| V3::new(0.65, 0.05 + 0.03 * k as f64, 0.05))
+            .collect();
+        let wrist: Vec<V3> = tip.iter().map(|p| p + V3::new(-0.08, 0.0, 0.0)).collect();
+        let h = HandTracks {
+            wrist: &wrist,
+            tip: &tip,
+        };
+        let held = held_objects(
+            &[&class],
+            &[pin],
+            &[0.0],
+            &t,
+            10.0,
+            &h,
+            &Thresholds::DEFAULT,
+        );
+        assert!(
+            held.iter().all(Option::is_none),
+            "a hand passing by: {held:?}"
+        );
     }
 }

@@ -105,7 +105,17 @@ pub struct Inference {
 
 /// Keypoints, classified segments and the policy of a perceived demonstration. Pure.
 pub fn infer(model: &Model, im: &InferModel, demo: &DemoState) -> Result<Inference, InferError> {
-    let tracks = pik::analyse(model, demo)?;
+    infer_with(model, im, demo, &thresholds::Thresholds::DEFAULT)
+}
+
+/// [`infer`] with other detector thresholds (a study that varies one).
+pub fn infer_with(
+    model: &Model,
+    im: &InferModel,
+    demo: &DemoState,
+    th: &thresholds::Thresholds,
+) -> Result<Inference, InferError> {
+    let tracks = pik::analyse_with(model, demo, th)?;
     let piks = pik::keypoints(&tracks);
     let segs = segment::segments(model, &tracks, &piks, im);
     let (policy, goal_objects) = policy::policy(model, &tracks, &segs);

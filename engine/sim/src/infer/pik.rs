@@ -100,6 +100,8 @@ pub struct Tracks {
     pub object_noise_m: Vec<f64>,
     /// ψ thresholds per object (on, off), m.
     pub psi_thresholds_m: Vec<(f64, f64)>,
+    /// The thresholds the tracks were built with.
+    pub thresholds: Thresholds,
 }
 
 /// A candidate keypoint before merging.
@@ -165,10 +167,10 @@ fn hand_track(
 
 /// The direction a held tool points: from the hand to its tracked centroid when that is at least
 /// [`TOOL_DIR_MIN_M`] away, otherwise along the hand (wrist → tip).
-fn tool_dir(w: &V3, h: &V3, t: &V3, c: &V3) -> V3 {
+fn tool_dir(w: &V3, h: &V3, t: &V3, c: &V3, min_m: f64) -> V3 {
     let along = unit_or(t - w, unit_or(h - w, V3::x()));
     let d = c - h;
-    if d.norm() >= TOOL_DIR_MIN_M {
+    if d.norm() >= min_m {
         d / d.norm()
     } else {
         along
@@ -181,8 +183,17 @@ fn points_along(c: &lfd_core::scenario::ObjectClass) -> bool {
     matches!(c.kind, ObjectKind::Tool | ObjectKind::Produce)
 }
 
-/// Builds the tracks and features of `demo`.
+/// Builds the tracks and features of `demo` with the thresholds of `thresholds.rs`.
 pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
+    analyse_with(model, demo, &Thresholds::DEFAULT)
+}
+
+/// [`analyse`] with other thresholds (a study that varies one).
+pub fn analyse_with(
+    model: &Model,
+    demo: &DemoState,
+    th: &Thresholds,
+) -> Result<Tracks, InferError> {
     let n = demo.frames.len();
     if n < 2 {
         return Err(InferError::TooFewFrames { frames: n });
@@ -194,8 +205,8 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
     };
     let t_ns: Vec<u64> = demo.frames.iter().map(|f| f.frame_time_ns).collect();
     let t_s: Vec<f64> = t_ns.iter().map(|t| *t as f64 * 1e-9).collect();
-    let med = frames_of(0.5 * MEDIAN_S, rate_hz);
-    let mean = frames_of(0.5 * MEAN_S, rate_hz);
+    let med = frames_of(0.5 * th.median_s, rate_hz);
+    let mean = frames_of(0.5 * th.mean_s, rate_hz);
     let smooth = |xs: &[V3]| signal::mean_filter_v(&signal::median_filter_v(xs, med), mean);
     let hand_side = model.spec.demo.hand();
     let hj = hand_side.joints();
@@ -224,7 +235,7 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         .map(|c| signal::noise_sigma(c).unwrap_or(0.0))
         .collect();
     let classes: Vec<_> = model.objects.iter().map(|o| &o.class).collect();
-    let dwell = frames_of(DWELL_S, rate_hz);
+    let dwell = frames_of(th.dwell_s, rate_hz);
     let markers = model
         .spec
         .demo
@@ -247,7 +258,7 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         .collect();
     let marker_err = |c: &lfd_core::scenario::ObjectClass| {
         if markers {
-            MARKER_CENTROID_FRACTION * geometry::extent_m(c)
+            th.marker_centroid_fraction * geometry::extent_m(c)
         } else {
             0.0
         }
@@ -262,9 +273,17 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         wrist: &h.wrist,
         tip: &h.tip,
     });
-    let held = grip::held_objects(&classes, &centroids, &object_noise_m, &t_s, rate_hz, &mine);
+    let held = grip::held_objects(
+        &classes,
+        &centroids,
+        &object_noise_m,
+        &t_s,
+        rate_hz,
+        &mine,
+        th,
+    );
     let other_held = match &theirs {
-        Some(h) => grip::held_objects(&classes, &centroids, &object_noise_m, &t_s, rate_hz, h),
+        Some(h) => grip::held_objects(&classes, &centroids, &object_noise_m, &t_s, rate_hz, h, th),
         None => vec![None; n],
     };
     let held_tool = |k: usize| held[k].filter(|&o| classes[o as usize].kind == ObjectKind::Tool);
@@ -272,7 +291,7 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         .map(|k| match held_tool(k) {
             Some(id) => {
                 let c = centroids[id as usize][k];
-                let d = tool_dir(&wrist[k], &hand[k], &tip[k], &c);
+                let d = tool_dir(&wrist[k], &hand[k], &tip[k], &c, th.tool_dir_min_m);
                 geometry::held_tool_tip(classes[id as usize], c, d)
             }
             None => hand[k],
@@ -283,7 +302,11 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         .map(|k| match (me.raw_w[k], me.raw_h[k], me.raw_t[k]) {
             (Some(w), Some(h), Some(t)) => match held_tool(k) {
                 Some(id) => raw_c[id as usize][k].map(|c| {
-                    geometry::held_tool_tip(classes[id as usize], c, tool_dir(&w, &h, &t, &c))
+                    geometry::held_tool_tip(
+                        classes[id as usize],
+                        c,
+                        tool_dir(&w, &h, &t, &c, th.tool_dir_min_m),
+                    )
                 }),
                 None => Some(h),
             },
@@ -307,14 +330,14 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
                         (Some(id), _) if id as usize == o => geometry::held_tool_shape(
                             classes[o],
                             c,
-                            tool_dir(&wrist[k], &hand[k], &tip[k], &c),
+                            tool_dir(&wrist[k], &hand[k], &tip[k], &c, th.tool_dir_min_m),
                         ),
                         // The other hand's grip turns what it holds: a cucumber lifted by one
                         // end points from that hand through its centroid.
                         (_, Some(h)) => geometry::held_tool_shape(
                             classes[o],
                             c,
-                            tool_dir(&h.wrist[k], &h.hand[k], &h.tip[k], &c),
+                            tool_dir(&h.wrist[k], &h.hand[k], &h.tip[k], &c, th.tool_dir_min_m),
                         ),
                         _ => geometry::object_shape(classes[o], c, model.objects[o].yaw_rad),
                     }
@@ -325,7 +348,7 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
     let hand_shape = |k: usize| Shape::Capsule {
         a: wrist[k],
         b: tip[k],
-        radius: HAND_RADIUS_M,
+        radius: th.hand_radius_m,
     };
 
     // The bare hand's contact with each object it does not hold, judged against the object's
@@ -347,9 +370,10 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
                 }
             })
             .collect();
-        let on =
-            BASE_M + SIZE_FRACTION * geometry::contact_scale_m(classes[o]) + NOISE_K * sigma_hand;
-        let off = on + HYST_M + NOISE_K * sigma_hand;
+        let on = th.base_m
+            + th.size_fraction * geometry::contact_scale_m(classes[o])
+            + th.noise_k * sigma_hand;
+        let off = on + th.hyst_m + th.noise_k * sigma_hand;
         contact.push(signal::debounce(&touchable, on, off, dwell));
         gap.push(g);
         psi_thresholds_m.push((on, off));
@@ -390,6 +414,7 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         &marker_err,
         n,
         (med, mean, dwell),
+        th,
     );
     let tool_carried = carried_tools(&held, &classes, &phi, n);
 
@@ -417,6 +442,7 @@ pub fn analyse(model: &Model, demo: &DemoState) -> Result<Tracks, InferError> {
         effector_noise_m,
         object_noise_m,
         psi_thresholds_m,
+        thresholds: *th,
     })
 }
 
@@ -453,6 +479,7 @@ fn phi_of(
     marker_err: &dyn Fn(&lfd_core::scenario::ObjectClass) -> f64,
     n: usize,
     (med, mean, dwell): (usize, usize, usize),
+    th: &Thresholds,
 ) -> PhiTracks {
     let no = shapes.len();
     let mut raw = vec![vec![vec![FAR_M; n]; no]; no];
@@ -467,14 +494,14 @@ fn phi_of(
                 + object_noise_m[p] * object_noise_m[p])
                 .sqrt()
                 / ((2 * mean + 1) as f64).sqrt();
-            let on = BASE_M
-                + SIZE_FRACTION
+            let on = th.base_m
+                + th.size_fraction
                     * 0.5
                     * (geometry::contact_scale_m(co) + geometry::contact_scale_m(cp))
                 + marker_err(co)
                 + marker_err(cp)
-                + NOISE_K * sigma;
-            let off = on + HYST_M + NOISE_K * sigma;
+                + th.noise_k * sigma;
+            let off = on + th.hyst_m + th.noise_k * sigma;
             let c = signal::debounce(&signal::median_filter(&g, med), on, off, dwell);
             pair[o][p] = c.clone();
             pair[p][o] = c;
@@ -542,7 +569,7 @@ fn carried_tools(
 
 /// A frame within [`PICK_S`] of a ψ flip on object `o` (its grasp or its release).
 fn near_own_grip(tr: &Tracks, o: usize, k: usize) -> bool {
-    let w = frames_of(PICK_S, tr.rate_hz);
+    let w = frames_of(tr.thresholds.pick_s, tr.rate_hz);
     let (lo, hi) = (k.saturating_sub(w).max(1), (k + w).min(tr.n - 1));
     (lo..=hi).any(|j| {
         tr.psi[j] != tr.psi[j - 1]
@@ -606,7 +633,7 @@ pub fn keypoints(tr: &Tracks) -> Vec<PikDetected> {
             });
         }
     }
-    let dwell = frames_of(DWELL_S, tr.rate_hz);
+    let dwell = frames_of(tr.thresholds.dwell_s, tr.rate_hz);
     for (o, p, k) in pair_flips(tr) {
         {
             let phi = &tr.pair[o][p];
@@ -620,7 +647,7 @@ pub fn keypoints(tr: &Tracks) -> Vec<PikDetected> {
             }
             let in_roi = match holding {
                 Some(h) => h as usize == o,
-                None => (lo..=hi).any(|j| tr.gap[o][j] <= ROI_RADIUS_M),
+                None => (lo..=hi).any(|j| tr.gap[o][j] <= tr.thresholds.roi_radius_m),
             };
             if !in_roi {
                 continue;
@@ -640,7 +667,7 @@ pub fn keypoints(tr: &Tracks) -> Vec<PikDetected> {
             .then(a.feature.cmp(&b.feature))
             .then(a.objects.cmp(&b.objects))
     });
-    let merge = frames_of(MERGE_S, tr.rate_hz);
+    let merge = frames_of(tr.thresholds.merge_s, tr.rate_hz);
     let mut out: Vec<PikDetected> = Vec::new();
     for f in flips {
         if out
