@@ -24,15 +24,8 @@ fn f1_of(take: &crate::kit::Take, im: &InferModel, th: &Thresholds) -> f64 {
     f1(score::score(&ours, &truth))
 }
 
-fn factor_name(f: f64) -> &'static str {
-    match f {
-        x if x == 0.5 => "½",
-        x if x == 0.75 => "¾",
-        x if x == 1.5 => "1½",
-        x if x == 2.0 => "2",
-        _ => "1",
-    }
-}
+/// How [`FACTORS`] are written in the table.
+const FACTOR_NAMES: [&str; 5] = ["1", "¾", "1½", "½", "2"];
 
 #[test]
 fn every_threshold_under_leave_one_take_out() {
@@ -83,7 +76,7 @@ fn every_threshold_under_leave_one_take_out() {
                 }
             }
             held_out.push(scores[best][t]);
-            chosen.push(factor_name(FACTORS[best]));
+            chosen.push(FACTOR_NAMES[best]);
         }
         let mean = held_out.iter().sum::<f64>() / held_out.len() as f64;
         let at = scores[0].iter().sum::<f64>() / takes.len() as f64;

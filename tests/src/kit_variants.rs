@@ -130,25 +130,27 @@ fn without(v: &Variant, object: &str) -> Variant {
                 .any(|a| *h == format!("obj_{object}_{a}"))
         })
         .collect();
-    let filter = |r: &Vec<String>| -> Vec<String> {
-        r.iter()
-            .zip(&keep)
-            .filter(|(_, k)| **k)
-            .map(|(c, _)| c.clone())
-            .collect()
-    };
-    csv.header = filter(&csv.header);
-    csv.rows = csv.rows.iter().map(filter).collect();
+    csv.header = kept(&csv.header, &keep);
+    csv.rows = csv.rows.iter().map(|r| kept(r, &keep)).collect();
     Variant {
         csv,
         labels: v.labels.clone(),
     }
 }
 
+/// The cells of a row whose column is kept.
+fn kept(row: &[String], keep: &[bool]) -> Vec<String> {
+    row.iter()
+        .zip(keep)
+        .filter(|(_, k)| **k)
+        .map(|(c, _)| c.clone())
+        .collect()
+}
+
 fn moved(v: &Variant) -> Variant {
     let mut csv = v.csv.clone();
     // 35° about the table's centre and 25 cm / −40 cm along it (centimetres).
-    let (s, c) = (35f64.to_radians().sin(), 35f64.to_radians().cos());
+    let (s, c) = (libm::sin(35f64.to_radians()), libm::cos(35f64.to_radians()));
     csv.map_points(&|p| [c * p[0] - s * p[1] + 25.0, s * p[0] + c * p[1] - 40.0, p[2]]);
     Variant {
         csv,

@@ -105,9 +105,7 @@ fn most(objects: usize, count: &dyn Fn(usize) -> usize) -> Option<usize> {
 
 fn touched_by_tool(tr: &Tracks, tool: usize, is_tool: &[bool]) -> Option<usize> {
     let id = Some(tool as ObjectId);
-    let Some(grasp) = (0..tr.n).find(|&k| tr.held[k] == id) else {
-        return None;
-    };
+    let grasp = (0..tr.n).find(|&k| tr.held[k] == id)?;
     // Frames of contact runs that began after the grasp, while the tool is held: what it lay
     // on or against before is no work (as `pik::carried_tools` has it).
     let work = |p: usize| -> usize {

@@ -144,7 +144,10 @@ pub fn naive_keypoints_s(demo: &DemoState, hand: lfd_core::scenario::recording::
         };
         let near = f.objects.iter().any(|o| {
             let d: f64 = (0..3)
-                .map(|a| (o.centroid_m[a] - t.position_m[a]).powi(2))
+                .map(|a| {
+                    let d = o.centroid_m[a] - t.position_m[a];
+                    d * d
+                })
                 .sum();
             d.sqrt() <= NAIVE_RADIUS_M
         });

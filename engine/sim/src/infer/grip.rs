@@ -284,7 +284,7 @@ mod tests {
             };
             let held = held_objects(
                 &[&class],
-                &[pin.clone()],
+                std::slice::from_ref(&pin),
                 &[0.0],
                 &t,
                 10.0,
