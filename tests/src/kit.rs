@@ -195,8 +195,8 @@ fn kit_takes_contact_keypoints_beat_the_naive_rule_and_reach_the_goal() {
     let naive = rows.iter().map(|r| f1(r.2)).sum::<f64>() / rows.len() as f64;
     let worst = rows.iter().map(|r| f1(r.1)).fold(1.0, f64::min);
     assert!(
-        mean >= 0.84,
-        "mean contact-keypoint F1 {mean:.3} < 0.84\n{t}"
+        mean >= 0.85,
+        "mean contact-keypoint F1 {mean:.3} < 0.85\n{t}"
     );
     assert!(worst >= 0.6, "a take scores F1 {worst:.3} < 0.6\n{t}");
     assert!(

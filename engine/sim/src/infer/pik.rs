@@ -177,6 +177,23 @@ fn tool_dir(w: &V3, h: &V3, t: &V3, c: &V3, min_m: f64) -> V3 {
     }
 }
 
+/// Per object, its bare-hand contact without the runs that go on from a release of it.
+fn released_contact_removed(held: &[Option<ObjectId>], contact: &[Vec<bool>]) -> Vec<Vec<bool>> {
+    let mut out = contact.to_vec();
+    for (o, c) in out.iter_mut().enumerate() {
+        let id = Some(o as ObjectId);
+        for k in 1..held.len() {
+            if held[k - 1] == id && held[k] != id {
+                c[k..]
+                    .iter_mut()
+                    .take_while(|b| **b)
+                    .for_each(|b| *b = false);
+            }
+        }
+    }
+    out
+}
+
 /// Whether a held object points along the grip (a tool or a piece of produce, which lie along
 /// their length; a container stays upright in the hand).
 fn points_along(c: &lfd_core::scenario::ObjectClass) -> bool {
@@ -392,7 +409,10 @@ pub fn analyse_with(
         })
         .collect();
     // ψ: the hand holds or touches the object of its cell; the object is kept while ψ holds.
-    let touches = |o: ObjectId, k: usize| held[k] == Some(o) || contact[o as usize][k];
+    // Letting go ends the touch: the bare-hand contact that goes on from a release is the
+    // opening hand, not a new touch.
+    let bare = released_contact_removed(&held, &contact);
+    let touches = |o: ObjectId, k: usize| held[k] == Some(o) || bare[o as usize][k];
     let mut psi = vec![false; n];
     let mut psi_object: Vec<Option<ObjectId>> = vec![None; n];
     for k in 0..n {
