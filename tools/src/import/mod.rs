@@ -155,10 +155,11 @@ fn stop_reason(
     let tool = c.tool.map(|i| &objects[i]);
     let tool_name = tool.map_or("the bare hand".to_string(), |o| format!("`{}`", o.name));
     let class = &db.classes[&target.class];
-    let cuts = tool.is_some_and(|o| db.classes[&o.class].blade_friction.is_some());
-    if class.kind != ObjectKind::Produce || goal != "peeled" || !cuts {
+    // The world peels with the database's `peeler` class (world/mod.rs).
+    let peels = tool.is_some_and(|o| o.class == "peeler");
+    if class.kind != ObjectKind::Produce || goal != "peeled" || !peels {
         return Some(format!(
-            "the world executes peeling produce with a bladed tool; this take works on `{}` \
+            "the world executes peeling produce with a peeler; this take works on `{}` \
              (class `{}`, goal `{goal}`) with {tool_name}",
             target.name, target.class
         ));
