@@ -393,22 +393,33 @@ fn log_flipped_byte_in_the_summary_fails_its_crc() {
 #[test]
 fn log_flipped_byte_in_a_chunk() {
     let (model, mut bytes) = log_bytes(&RunMeta::of_model(&testkit::model()));
-    let c = LogReader::from_bytes(bytes.clone()).expect("open").chunks()[1];
+    let intact = LogReader::from_bytes(bytes.clone()).expect("open");
+    let c = intact.chunks()[1];
     bytes[(c.offset + c.length / 2) as usize] ^= 0x10;
     let r = LogReader::from_bytes_named("run.mcap", bytes).expect("the summary is intact");
-    // Replay reads chunks through their index without their CRC (a flip inside a float of a
-    // payload decodes); `replay --verify` checks every CRC and names the chunk.
+    let prefix = format!(
+        "run.mcap: chunk at byte {}: Chunk CRC failed (expected ",
+        c.offset
+    );
+    // `replay --verify` checks every CRC of the file and names the chunk ...
     let e = r.check_integrity().expect_err("the CRC");
     assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().starts_with(&prefix), "{e}");
+    // ... and so does every plain read that uses the chunk (issue 25: a flip inside a float
+    // decoded, and the altered history replayed without a word).
+    let e = replay_until(&r, &model, Marker::End).expect_err("the CRC");
+    assert_eq!(e.exit_code(), 2);
     let e = e.to_string();
+    assert!(e.starts_with(&prefix), "{e}");
     assert!(
-        e.starts_with(&format!(
-            "run.mcap: chunk at byte {}: Chunk CRC failed (expected ",
-            c.offset
-        )),
+        e.contains("the chunks before it are intact: `replay run.mcap --until "),
         "{e}"
     );
-    let _ = model;
+    // What it advises works: a replay to a point before the chunk reads only intact chunks.
+    let t_ns = c.start_time_ns - 1;
+    let got = replay_until(&r, &model, Marker::TimeNs(t_ns)).expect("before the damage");
+    let want = replay_until(&intact, &model, Marker::TimeNs(t_ns)).expect("intact");
+    assert_eq!(got.state.to_bytes(), want.state.to_bytes());
 }
 
 #[test]

@@ -14,6 +14,8 @@ pub mod resume;
 pub mod sources;
 pub mod writer;
 
+#[cfg(test)]
+mod crc_tests;
 /// The synthetic run the log is tested with (lfd-log's unit tests; lfd-tests with the
 /// `testkit` feature). Not part of the log's API.
 #[cfg(any(test, feature = "testkit"))]

@@ -79,10 +79,10 @@ impl LogReader {
 
 /// What a chunk that fails to decode says: a damaged compressed body fails in the decompressor
 /// before its CRC can be checked, and the decompressor's own words name no damage.
-fn chunk_damage(e: &mcap::McapError) -> String {
+pub(super) fn chunk_damage(e: &mcap::McapError) -> String {
     match e {
         mcap::McapError::Io(_) => format!(
-            "its compressed data is corrupt (the LZ4 stream does not decode: {e}); the log is damaged from here on"
+            "its compressed data is corrupt (the stream does not decode: {e}); the log is damaged from here on"
         ),
         other => other.to_string(),
     }

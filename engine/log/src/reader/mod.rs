@@ -6,7 +6,9 @@
 //!
 //! Every decoded event is checked: it decodes completely, it sits on its event's channel, the
 //! MCAP header agrees with the payload (log time = sim time, sequence = seq), seqs are
-//! consecutive and times never decrease. Nothing here panics on any bytes: lengths are bounded
+//! consecutive and times never decrease. Every chunk is checked before any of its messages is
+//! used, on every path: its CRC, and its header against its index (the [`chunk`] check of an
+//! indexed read; the recovery scan's own). Nothing here panics on any bytes: lengths are bounded
 //! before anything is allocated (payloads decode under a bincode limit), and the MCAP library is
 //! called behind a guard that turns a panic into [`LogError::Internal`](crate::LogError). This
 //! module never writes.
@@ -16,12 +18,14 @@
 //! - [`summary`]: the magic, and the summary section's records and CRC, checked before use;
 //! - [`recovery`]: the linear scan of a log without a usable summary;
 //! - [`records`]: raw MCAP records, bounded before the library sees them;
+//! - [`chunk`]: one chunk of an indexed read, its header and CRC checked before use;
 //! - [`decode`]: the checks every message passes, and the panic guard;
 //! - [`prefetch`]: reading by sim time, and the second thread that reads ahead;
 //! - [`index`]: the chunk list, the rebuilt table of contents, what a log has of a marker;
 //! - [`events`]: the events from a seq on, and the snapshot after one;
 //! - [`integrity`]: every CRC of the file (`replay --verify`).
 
+mod chunk;
 mod decode;
 mod events;
 mod index;

@@ -174,16 +174,6 @@ impl LogReader {
         }
     }
 
-    pub(super) fn chunk_place(&self, data_offset: u64) -> Place {
-        self.summary
-            .chunk_indexes
-            .iter()
-            .find(|c| c.compressed_data_offset().ok() == Some(data_offset))
-            .map_or(Place::Byte(data_offset), |c| {
-                Place::Chunk(c.chunk_start_offset)
-            })
-    }
-
     fn read_metadata(&self, idx: &MetadataIndex) -> Result<BTreeMap<String, String>, LogError> {
         let place = || Place::Metadata(idx.name.clone());
         let length = usize::try_from(idx.length)

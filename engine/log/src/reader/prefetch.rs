@@ -6,12 +6,15 @@
 
 use std::ops::ControlFlow;
 
+use std::collections::BTreeMap;
+
 use lfd_core::Channel;
-use mcap::records::MessageHeader;
+use mcap::records::{ChunkIndex, MessageHeader};
 use mcap::sans_io::indexed_reader::ReadOrder;
 use mcap::sans_io::{IndexedReadEvent, IndexedReader, IndexedReaderOptions};
 use mcap::Summary;
 
+use super::chunk::{check_chunk, plain_index};
 use super::decode::{guarded, Msg, MAX_RECORD_BYTES};
 use super::open::LogReader;
 use crate::error::{LogError, Place};
@@ -62,12 +65,18 @@ impl Span {
     }
 }
 
-/// Pulls messages out of an [`IndexedReader`], doing its reads.
+/// Pulls messages out of an [`IndexedReader`], doing its reads: each chunk is read whole and
+/// checked ([`check_chunk`]: its header against its index, its CRC) before the library sees
+/// its records, which it is handed uncompressed ([`plain_index`]).
 pub(crate) struct Pump {
     ir: IndexedReader,
+    /// The chunks the reader may ask for, by the data offset of their [`plain_index`].
+    chunks: BTreeMap<u64, ChunkIndex>,
     buf: Vec<u8>,
-    /// Data offset of the chunk inserted last (for error places).
-    chunk_data_at: u64,
+    /// A compressed chunk's records after decompression.
+    plain: Vec<u8>,
+    /// Where the chunk inserted last starts (the place of an error in its messages).
+    last_chunk: Place,
 }
 
 impl Pump {
@@ -85,29 +94,38 @@ impl Pump {
         if let Some(u) = upper {
             opts = opts.ending_at(u);
         }
-        let pruned;
-        let summary = if prune {
+        let by_offset = &reader.chunks_by_offset;
+        let chosen = if prune {
             // File order is time order: the chunks from the first that starts at `lower`.
-            let by_offset = &reader.chunks_by_offset;
             let from = by_offset.partition_point(|c| c.message_start_time < lower);
             let to = upper.map_or(by_offset.len(), |u| {
                 by_offset.partition_point(|c| c.message_start_time <= u)
             });
-            pruned = Summary {
-                chunk_indexes: by_offset[from..to.max(from)].to_vec(),
-                ..Summary::default()
-            };
-            &pruned
+            &by_offset[from..to.max(from)]
         } else {
-            &reader.summary
+            &by_offset[..]
         };
-        let ir = IndexedReader::new_with_options(summary, opts).map_err(|e| {
+        let index_err = |e: mcap::McapError| {
             LogError::corrupt(&reader.name, Place::Summary, format!("chunk index: {e}"))
-        })?;
+        };
+        let mut chunks = BTreeMap::new();
+        let mut plain = Vec::with_capacity(chosen.len());
+        for c in chosen {
+            let p = plain_index(c);
+            chunks.insert(p.compressed_data_offset().map_err(index_err)?, c.clone());
+            plain.push(p);
+        }
+        let summary = Summary {
+            chunk_indexes: plain,
+            ..Summary::default()
+        };
+        let ir = IndexedReader::new_with_options(&summary, opts).map_err(index_err)?;
         Ok(Pump {
             ir,
+            chunks,
             buf: Vec::new(),
-            chunk_data_at: 0,
+            plain: Vec::new(),
+            last_chunk: Place::File,
         })
     }
 
@@ -118,21 +136,21 @@ impl Pump {
         mut on_msg: impl FnMut(Msg<'_>) -> Result<Option<T>, LogError>,
     ) -> Result<Option<T>, LogError> {
         loop {
-            let (offset, length) = match self.ir.next_event() {
+            let offset = match self.ir.next_event() {
                 None => return Ok(None),
                 Some(Err(e)) => {
                     return Err(LogError::corrupt(
                         &reader.name,
-                        reader.chunk_place(self.chunk_data_at),
+                        self.last_chunk.clone(),
                         e.to_string(),
                     ))
                 }
-                Some(Ok(IndexedReadEvent::ReadChunkRequest { offset, length })) => (offset, length),
+                Some(Ok(IndexedReadEvent::ReadChunkRequest { offset, .. })) => offset,
                 Some(Ok(IndexedReadEvent::Message { header, data })) => {
                     let Some(channel) = reader.channels.get(&header.channel_id).copied() else {
                         return Err(LogError::corrupt(
                             &reader.name,
-                            reader.chunk_place(self.chunk_data_at),
+                            self.last_chunk.clone(),
                             format!(
                                 "a message on channel id {}, which the log does not define",
                                 header.channel_id
@@ -149,15 +167,41 @@ impl Pump {
                     }
                 }
             };
-            self.chunk_data_at = offset;
-            let ir = &mut self.ir;
-            let inserted = reader.with_range(offset, length, &mut self.buf, |bytes| {
-                ir.insert_chunk_record_data(offset, bytes)
-            })?;
-            inserted.map_err(|e| {
-                LogError::corrupt(&reader.name, reader.chunk_place(offset), e.to_string())
-            })?;
+            self.insert_chunk(reader, offset)?;
         }
+    }
+
+    /// Reads, checks and hands over the chunk the reader asked for.
+    fn insert_chunk(&mut self, reader: &LogReader, offset: u64) -> Result<(), LogError> {
+        let Some(c) = self.chunks.get(&offset) else {
+            return Err(LogError::corrupt(
+                &reader.name,
+                Place::Byte(offset),
+                "the reader asked for a chunk the index does not list",
+            ));
+        };
+        let length = usize::try_from(c.chunk_length)
+            .ok()
+            .filter(|n| *n <= MAX_RECORD_BYTES.saturating_mul(2))
+            .ok_or_else(|| {
+                LogError::corrupt(
+                    &reader.name,
+                    Place::Chunk(c.chunk_start_offset),
+                    format!("the index says the chunk is {} bytes long", c.chunk_length),
+                )
+            })?;
+        self.last_chunk = Place::Chunk(c.chunk_start_offset);
+        let (ir, plain) = (&mut self.ir, &mut self.plain);
+        reader.with_range(c.chunk_start_offset, length, &mut self.buf, |record| {
+            let records = check_chunk(&reader.name, &reader.toc, c, record, plain)?;
+            ir.insert_chunk_record_data(offset, records).map_err(|e| {
+                LogError::corrupt(
+                    &reader.name,
+                    Place::Chunk(c.chunk_start_offset),
+                    e.to_string(),
+                )
+            })
+        })?
     }
 }
 
@@ -214,7 +258,18 @@ impl LogReader {
                             let full = batch.items.len() >= BATCH_MESSAGES
                                 || batch.data.len() >= BATCH_BYTES;
                             Ok(full.then_some(()))
-                        })?;
+                        });
+                        // The messages before a damaged chunk go first: a fold that ends
+                        // before it must not see its error.
+                        let more = match more {
+                            Err(e) => {
+                                if !batch.items.is_empty() && tx.send(Ok(batch)).is_err() {
+                                    return Ok(());
+                                }
+                                return Err(e);
+                            }
+                            Ok(more) => more,
+                        };
                         if !batch.items.is_empty() {
                             let next = recycle_rx.try_recv().unwrap_or_default();
                             if tx.send(Ok(std::mem::replace(&mut batch, next))).is_err() {

@@ -1,6 +1,7 @@
 //! The linear recovery of a log without a (usable) summary — a crashed or cut-off run: every
 //! complete chunk is recovered (each decompressed and CRC-checked on its own before any of its
-//! records is used), the scan stops cleanly at the first record that is incomplete or bad, the
+//! records is used; a whole chunk that fails is damage, an error naming it, not the end of
+//! the log), the scan stops cleanly at the first record that is incomplete or bad, the
 //! table of contents is rebuilt on the way, and the truncation says `log truncated after seq
 //! N`. The recovered chunks get a chunk index of their own, so replay then reads them exactly
 //! like a complete log. A record that is whole but wrong (an event out of order, a chunk whose
@@ -14,6 +15,7 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{McapError, Summary, MAGIC};
 
 use super::decode::{check_snapshot_follows, decode_event, snapshot_head, Continuity, Msg};
+use super::integrity::chunk_damage;
 use super::open::{LogReader, Source};
 use super::records::{chunk_records, feed_linear, parse_attachment};
 use crate::compact::Decoder;
@@ -170,10 +172,9 @@ impl<'n> Recovery<'n> {
             Ok(_) => return Ok(Step::Stop("chunk record of another type".into())),
             Err(e) => return Ok(Step::Stop(format!("chunk header: {e}"))),
         };
-        let records = match chunk_records(body) {
-            Ok(r) => r,
-            Err(e) => return Ok(Step::Stop(format!("chunk: {e}"))),
-        };
+        // The record is whole (a cut-off chunk ends the scan before this): if its contents
+        // fail, the log is damaged here, not truncated, and reading on would hide it.
+        let records = chunk_records(body).map_err(|e| self.damaged(at, &e))?;
         let mut times: Option<(u64, u64)> = None;
         for (rop, rdata) in &records {
             match *rop {
@@ -204,6 +205,23 @@ impl<'n> Recovery<'n> {
             uncompressed_size: header.uncompressed_size,
         });
         Ok(Step::Next)
+    }
+
+    /// The error of a whole chunk at `at` whose contents fail (its CRC, its decompression),
+    /// saying how the complete chunks before it can still be read.
+    fn damaged(&self, at: u64, e: &McapError) -> LogError {
+        let through = match self.toc.last_seq {
+            Some(s) => format!("the {} chunks before it hold seq 0–{s}", self.chunks.len()),
+            None => "no chunk before it holds an event".to_string(),
+        };
+        self.corrupt(
+            Place::Chunk(at),
+            format!(
+                "{}: the log has no summary and this chunk is damaged, not cut off; {through}:                  a copy cut at byte {at} (`head -c {at} {name} > cut.mcap`) reads as a truncated                  log up to them, and `simulate --resume cut.mcap` completes its run",
+                chunk_damage(e),
+                name = self.name
+            ),
+        )
     }
 
     /// A channel record inside the chunk at `at`.
