@@ -10,7 +10,7 @@
 use lfd_core::event::{AttemptEvaluated, Event};
 use lfd_core::scenario::Method;
 use lfd_core::types::FailureReason;
-use lfd_core::{reduce, Envelope, Model, State};
+use lfd_core::{reduce_next, Model, State};
 use lfd_sim::{decide, exec, Sim};
 use lfd_tests::sources;
 
@@ -40,12 +40,8 @@ fn before_first_success(sim: &Sim) -> (State, AttemptEvaluated) {
             }
         }
         for p in batch {
-            let env = Envelope {
-                seq: state.next_seq(),
-                sim_time_ns: p.sim_time_ns,
-                event: p.event,
-            };
-            reduce(&sim.model, &mut state, &env).unwrap_or_else(|e| panic!("{e}"));
+            reduce_next(&sim.model, &mut state, p.sim_time_ns, p.event)
+                .unwrap_or_else(|e| panic!("{e}"));
         }
     }
     panic!("the default scenario never succeeded");
@@ -203,12 +199,8 @@ fn the_agent_never_reads_the_individuals_truth() {
                 compared += 1;
             }
             for p in batch {
-                let env = Envelope {
-                    seq: state.next_seq(),
-                    sim_time_ns: p.sim_time_ns,
-                    event: p.event,
-                };
-                reduce(&sim.model, &mut state, &env).unwrap_or_else(|e| panic!("{e}"));
+                reduce_next(&sim.model, &mut state, p.sim_time_ns, p.event)
+                    .unwrap_or_else(|e| panic!("{e}"));
             }
         }
         assert!(

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use lfd_core::event::{AttemptEvaluated, Event};
 use lfd_core::{Marker, Model, State, SCHEMA_VERSION};
 use lfd_log::reader::LogReader;
-use lfd_log::replay::{fold_all, replay_until, verify_snapshots};
+use lfd_log::{fold_all, replay_until, verify_snapshots};
 use sha2::{Digest, Sha256};
 
 /// Every scenario file of `scenarios/` (and its subfolders) has a golden snapshot here: adding

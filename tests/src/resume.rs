@@ -206,17 +206,8 @@ fn a_closed_unfinished_log_and_another_model_are_refused() {
     {
         let meta = RunMeta::of_model(&sim.model);
         let mut rec = Recorder::create(&path, &sim.model.sources, &meta).unwrap();
-        let mut state = State::initial(&sim.model);
-        for env in LogReader::from_bytes(full.clone())
-            .unwrap()
-            .events_from(0)
-            .unwrap()
-            .take(500)
-        {
-            let env = env.unwrap();
-            reduce(&sim.model, &mut state, &env).unwrap();
-            rec.record(&env, &state).unwrap();
-        }
+        let reader = LogReader::from_bytes(full.clone()).unwrap();
+        rec.rewrite_from(&reader, &sim.model, Some(499)).unwrap();
     }
     let before = std::fs::read(&path).unwrap();
     match inspect(&path) {

@@ -6,6 +6,7 @@ pub mod analyze;
 pub mod events;
 pub mod export;
 pub mod method;
+pub mod output;
 pub mod run;
 pub mod seeds_outcome;
 pub mod seeds_table;

@@ -12,7 +12,7 @@ pub mod types;
 
 pub use event::{Channel, Envelope, Event, Proposed, SCHEMA_VERSION};
 pub use marker::{Marker, MarkerError};
-pub use reduce::{reduce, ReduceError};
+pub use reduce::{reduce, reduce_next, ReduceError};
 pub use scenario::{Model, ScenarioError, Sources};
 pub use state::State;
 

@@ -33,6 +33,25 @@ pub struct ReduceError {
     pub message: String,
 }
 
+/// Numbers `event` as the next of `state` (seq +1, at `sim_time_ns`) and folds it: the one
+/// step of every loop that folds events as they are proposed (the live run, `lfd_sim`'s world
+/// test kit, the tests) rather than read from a log (`lfd_log::fold`). Returns the envelope
+/// folded; on a rejection the State is untouched.
+pub fn reduce_next(
+    model: &Model,
+    state: &mut State,
+    sim_time_ns: u64,
+    event: Event,
+) -> Result<Envelope, ReduceError> {
+    let env = Envelope {
+        seq: state.next_seq(),
+        sim_time_ns,
+        event,
+    };
+    reduce(model, state, &env)?;
+    Ok(env)
+}
+
 /// Folds `env` into `state`.
 pub fn reduce(model: &Model, state: &mut State, env: &Envelope) -> Result<(), ReduceError> {
     let fail = |message: String| ReduceError {

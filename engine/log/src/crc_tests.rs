@@ -6,10 +6,10 @@
 use std::ops::ControlFlow;
 use std::sync::OnceLock;
 
-use lfd_core::{reduce, Envelope, Marker, Model, State};
+use lfd_core::{Envelope, Marker, Model};
 
 use crate::reader::Span;
-use crate::testkit::{self, Run, Shape};
+use crate::testkit::{self, Shape};
 use crate::*;
 
 struct Damaged {
@@ -25,14 +25,7 @@ fn damaged() -> &'static Damaged {
     static D: OnceLock<Damaged> = OnceLock::new();
     D.get_or_init(|| {
         let model = testkit::model();
-        let mut rec =
-            Recorder::in_memory("test.mcap", &model.sources, &RunMeta::of_model(&model)).unwrap();
-        let mut state = State::initial(&model);
-        for env in Run::all(&model, Shape::SMALL) {
-            reduce(&model, &mut state, &env).unwrap();
-            rec.record(&env, &state).unwrap();
-        }
-        let intact = rec.finish().unwrap().into_inner();
+        let intact = testkit::recorded(&model, Shape::SMALL);
         let chunks = LogReader::from_bytes(intact.clone()).unwrap().chunks();
         assert!(chunks.len() >= 6, "{} chunks", chunks.len());
         let chunk = chunks[chunks.len() / 3];

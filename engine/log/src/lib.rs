@@ -6,6 +6,7 @@
 
 pub mod compact;
 pub mod error;
+pub mod fold;
 mod layout;
 pub mod meta;
 pub mod reader;
@@ -16,6 +17,8 @@ pub mod writer;
 
 #[cfg(test)]
 mod crc_tests;
+#[cfg(test)]
+mod fold_tests;
 /// The synthetic run the log is tested with (lfd-log's unit tests; lfd-tests with the
 /// `testkit` feature). Not part of the log's API.
 #[cfg(any(test, feature = "testkit"))]
@@ -24,8 +27,9 @@ pub mod testkit;
 mod tests;
 
 pub use error::{LogError, Place};
+pub use fold::{fold, fold_all, try_fold_all, FoldFrom, FoldSpan, FoldUntil, Folded, Step};
 pub use meta::{RunMeta, Snapshot, Toc, TocMarker, TocSnapshot, Truncation};
 pub use reader::{ChunkSpan, Events, LogReader};
-pub use replay::{fold_all, replay_until, try_fold_all, verify_snapshots, Replayed};
-pub use sources::{load_sources, SourceError};
+pub use replay::{replay_until, verify_snapshots, Replayed};
+pub use sources::{load_sources, read_capped, SourceError, MAX_DEMO_ROWS, MAX_SOURCE_BYTES};
 pub use writer::{write_options, write_options_lz4, LogWriter, Recorded, Recorder, Threading};

@@ -1,18 +1,16 @@
 //! The replay cursor: [`replay_until`] finds a marker's seq in the table of contents, starts
 //! from the last snapshot at or before it and folds forward with `lfd_core::reduce`, reading
 //! only the chunks from that snapshot on (the cost depends on the distance to the snapshot,
-//! not on the log's length). Also [`fold_all`] and [`verify_snapshots`] for `replay --verify`.
-//! This module folds; it never writes and never decides.
+//! not on the log's length), through the one fold ([`crate::fold`]); and [`verify_snapshots`]
+//! for `replay --verify`. It never writes and never decides.
 
 use std::ops::ControlFlow;
 
-use lfd_core::{reduce, Channel, Envelope, Marker, Model, State};
+use lfd_core::{Envelope, Marker, Model, State};
 
 use crate::error::{LogError, Place};
-use crate::meta::hex;
-use crate::reader::{
-    decode_event, decode_event_from, decode_snapshot, snapshot_head, Continuity, LogReader, Span,
-};
+use crate::fold::{check_model, fold, FoldFrom, FoldSpan, FoldUntil, Folded, Step};
+use crate::reader::LogReader;
 
 /// The state at a marker.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,120 +26,6 @@ pub struct Replayed {
     pub folded_from_seq: u64,
     /// Events folded by `reduce` (not counting those the snapshot covers).
     pub events_folded: u64,
-}
-
-/// What one scan folded.
-struct Folded {
-    state: Option<State>,
-    last: Option<Envelope>,
-    folded: u64,
-    /// An event after the snapshot came before the snapshot itself (a pruned scan that
-    /// started past it).
-    missed_snapshot: bool,
-}
-
-/// Folds the messages of `span` from the snapshot after `base` (or from the initial state)
-/// up to the target.
-fn fold_span(
-    reader: &LogReader,
-    model: &Model,
-    span: Span,
-    base: Option<u64>,
-    base_time_ns: u64,
-    target: &Target,
-) -> Result<Folded, LogError> {
-    let name = reader.name();
-    let target_seq = match target {
-        Target::Seq { seq, .. } => Some(*seq),
-        Target::Time(_) => None,
-    };
-    let mut out = Folded {
-        state: base.is_none().then(|| State::initial(model)),
-        last: None,
-        folded: 0,
-        missed_snapshot: false,
-    };
-    let mut cont = Continuity::starting_at(base.map_or(0, |b| b + 1), base_time_ns);
-    let mut dec = reader.decoder();
-    reader.scan(span, |m| {
-        if m.channel == Channel::Snapshot {
-            if out.state.is_none() && Some(snapshot_head(name, &m)?.after_seq) == base {
-                out.state = Some(decode_snapshot(name, &m)?.state);
-                if target_seq.is_some() && target_seq == base && out.last.is_some() {
-                    return Ok(ControlFlow::Break(()));
-                }
-            }
-            return Ok(ControlFlow::Continue(()));
-        }
-        // The snapshot's own event (seq b) is written whole, so only those before it may lack
-        // the message they follow.
-        let Some(env) = decode_event_from(name, &m, &mut dec, base.unwrap_or(0))? else {
-            return Ok(ControlFlow::Continue(()));
-        };
-        if let Some(b) = base {
-            if env.seq <= b {
-                if env.seq == b {
-                    out.last = Some(env);
-                }
-                return Ok(ControlFlow::Continue(()));
-            }
-        }
-        if let Target::Time(t) = target {
-            if env.sim_time_ns > *t {
-                return Ok(ControlFlow::Break(()));
-            }
-        }
-        if target_seq.is_some() && target_seq == base {
-            // The target is the snapshot's own event: nothing after it is folded.
-            return Ok(ControlFlow::Break(()));
-        }
-        let Some(st) = out.state.as_mut() else {
-            if span.prune {
-                out.missed_snapshot = true;
-                return Ok(ControlFlow::Break(()));
-            }
-            return Err(LogError::corrupt(
-                name,
-                Place::Seq(env.seq),
-                format!(
-                    "the snapshot after seq {} is missing from the log",
-                    base.unwrap_or(0)
-                ),
-            ));
-        };
-        cont.check(name, &env)?;
-        reduce(model, st, &env).map_err(|source| LogError::Reduce {
-            file: name.to_string(),
-            source,
-        })?;
-        out.folded += 1;
-        let done = target_seq == Some(env.seq);
-        out.last = Some(env);
-        Ok(if done {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        })
-    })?;
-    Ok(out)
-}
-
-fn check_model(reader: &LogReader, model: &Model) -> Result<(), LogError> {
-    let have = hex(&model.digest);
-    let want = &reader.run_meta().model_digest_hex;
-    // A version-1 log's digest hashed the scenario's path as typed (`Sources::digest_v1`).
-    let v1 = reader.run_meta().schema_version == 1 && &hex(&model.sources.digest_v1()) == want;
-    if &have != want && !v1 {
-        return Err(LogError::Usage {
-            file: reader.name().to_string(),
-            place: crate::error::Place::Metadata(crate::meta::RUN_METADATA.into()),
-            what: format!(
-                "the model's digest {have} differs from the log's {want}: compile the model from \
-                 the log's own sources"
-            ),
-        });
-    }
-    Ok(())
 }
 
 /// "the log ends at t 28.637 s" (and the truncation notice, for a recovered log).
@@ -218,72 +102,23 @@ pub fn replay_until(
         Target::Time(t) => toc.snapshot_for_time(t),
     }
     .copied();
-    // Without a snapshot the fold starts at seq 0, so the scan starts at time 0.
-    let lower = snap.map_or(0, |s| s.sim_time_ns);
-    let upper = match target {
-        Target::Seq { time_ns, .. } => time_ns,
-        Target::Time(t) => Some(t),
+    let span = FoldSpan {
+        from: snap.map_or(FoldFrom::Start, FoldFrom::Snapshot),
+        until: match target {
+            Target::Seq { seq, time_ns } => FoldUntil::Event {
+                seq,
+                sim_time_ns: time_ns,
+            },
+            Target::Time(t) => FoldUntil::Time(t),
+        },
+        snapshots: false,
     };
-    let base = snap.map(|s| s.after_seq);
-    let target_seq = match target {
-        Target::Seq { seq, .. } => Some(seq),
-        Target::Time(_) => None,
-    };
-    // First only the chunks from the snapshot's own on (the writer starts a chunk with every
-    // snapshot); if that misses the snapshot or the event it follows, read from its time on.
-    let spans = match snap {
-        Some(s) => vec![
-            Span::from_snapshot(s.sim_time_ns, upper),
-            Span::between(lower, upper),
-        ],
-        None => vec![Span::between(0, upper)],
-    };
-    let mut folded_run = None;
-    for span in spans {
-        let got = fold_span(
-            reader,
-            model,
-            span,
-            base,
-            snap.map_or(0, |s| s.sim_time_ns),
-            &target,
-        )?;
-        let retry =
-            span.prune && (got.missed_snapshot || got.state.is_none() || got.last.is_none());
-        if !retry {
-            folded_run = Some(got);
-            break;
-        }
-    }
-    let Some(Folded {
+    let Folded {
         state,
         last,
-        folded,
-        ..
-    }) = folded_run
-    else {
-        return Err(LogError::corrupt(
-            name,
-            Place::Seq(base.unwrap_or(0)),
-            "the table of contents lists this snapshot but the log does not hold it",
-        ));
-    };
-    let Some(state) = state else {
-        return Err(LogError::corrupt(
-            name,
-            Place::Seq(base.unwrap_or(0)),
-            "the table of contents lists this snapshot but the log does not hold it",
-        ));
-    };
-    if let Some(seq) = target_seq {
-        if last.as_ref().map(|e| e.seq) != Some(seq) {
-            return Err(LogError::corrupt(
-                name,
-                Place::Seq(seq),
-                format!("{marker} is seq {seq} but the log's messages end before it"),
-            ));
-        }
-    }
+        folded_from_seq,
+        events_folded,
+    } = fold::<LogError>(reader, model, span, |_| Ok(ControlFlow::Continue(())))?;
     if let (
         Some(env),
         Marker::Pik(_) | Marker::Segment(_) | Marker::Skill(_) | Marker::Attempt(_),
@@ -301,138 +136,58 @@ pub fn replay_until(
             ));
         }
     }
-    if state.last_seq != last.as_ref().map(|e| e.seq) {
-        return Err(LogError::corrupt(
-            name,
-            Place::Seq(base.unwrap_or(0)),
-            format!(
-                "the snapshot holds the state after seq {:?}",
-                state.last_seq
-            ),
-        ));
-    }
     let hit = last.clone().filter(|e| marker.is_hit_by(e));
     Ok(Replayed {
         state,
         last,
         hit,
-        folded_from_seq: base.map_or(0, |b| b + 1),
-        events_folded: folded,
+        folded_from_seq,
+        events_folded,
     })
-}
-
-/// Folds every event from seq 0, calling `f` with each event and the state after it; returns
-/// the final state.
-pub fn fold_all(
-    reader: &LogReader,
-    model: &Model,
-    mut f: impl FnMut(&Envelope, &State),
-) -> Result<State, LogError> {
-    try_fold_all(reader, model, |env, state| {
-        f(env, state);
-        Ok::<(), LogError>(())
-    })
-}
-
-/// [`fold_all`] with a callback that can fail: the fold stops at the first error `f` returns,
-/// which is returned (a log error is returned as `E` too).
-pub fn try_fold_all<E: From<LogError>>(
-    reader: &LogReader,
-    model: &Model,
-    mut f: impl FnMut(&Envelope, &State) -> Result<(), E>,
-) -> Result<State, E> {
-    check_model(reader, model)?;
-    let name = reader.name();
-    let mut state = State::initial(model);
-    let mut cont = Continuity::starting_at(0, 0);
-    let mut dec = reader.decoder();
-    let mut failed: Option<E> = None;
-    reader.scan(Span::between(0, None), |m| {
-        if m.channel == Channel::Snapshot {
-            return Ok(ControlFlow::Continue(()));
-        }
-        let env = decode_event(name, &m, &mut dec)?;
-        cont.check(name, &env)?;
-        reduce(model, &mut state, &env).map_err(|source| LogError::Reduce {
-            file: name.to_string(),
-            source,
-        })?;
-        if let Err(e) = f(&env, &state) {
-            failed = Some(e);
-            return Ok(ControlFlow::Break(()));
-        }
-        Ok(ControlFlow::Continue(()))
-    })?;
-    if let Some(e) = failed {
-        return Err(e);
-    }
-    check_complete(reader, &cont)?;
-    Ok(state)
-}
-
-fn check_complete(reader: &LogReader, cont: &Continuity) -> Result<(), LogError> {
-    let events = reader.toc().events;
-    let read = cont.next_seq.unwrap_or(0);
-    if read != events {
-        return Err(LogError::corrupt(
-            reader.name(),
-            Place::Seq(read),
-            format!("the log's messages end before seq {read}; its table of contents counts {events} events"),
-        ));
-    }
-    Ok(())
 }
 
 /// Checks that every snapshot equals the state folded from seq 0 (bincode bytes); returns how
 /// many were checked. The first that differs is [`LogError::SnapshotMismatch`].
 pub fn verify_snapshots(reader: &LogReader, model: &Model) -> Result<u32, LogError> {
-    check_model(reader, model)?;
     let name = reader.name();
-    let mut state = State::initial(model);
-    let mut cont = Continuity::starting_at(0, 0);
-    let mut dec = reader.decoder();
     let mut checked = 0u32;
-    reader.scan(Span::between(0, None), |m| {
-        if m.channel == Channel::Snapshot {
-            let snap = decode_snapshot(name, &m)?;
-            if state.last_seq != Some(snap.after_seq) {
-                return Err(LogError::corrupt(
-                    name,
-                    Place::Seq(snap.after_seq),
-                    format!(
-                        "a snapshot after seq {} follows event {:?}",
-                        snap.after_seq, state.last_seq
-                    ),
-                ));
-            }
-            let a = snap.state.to_bytes();
-            let b = state.to_bytes();
-            if a != b {
-                let first = a
-                    .iter()
-                    .zip(&b)
-                    .position(|(x, y)| x != y)
-                    .unwrap_or(a.len().min(b.len()));
-                return Err(LogError::SnapshotMismatch {
-                    file: name.to_string(),
-                    after_seq: snap.after_seq,
-                    first_diff_byte: first as u64,
-                    snapshot_len: a.len() as u64,
-                    folded_len: b.len() as u64,
-                });
-            }
-            checked += 1;
+    let span = FoldSpan {
+        snapshots: true,
+        ..FoldSpan::all()
+    };
+    fold(reader, model, span, |step| {
+        let Step::Snapshot(snap, state) = step else {
             return Ok(ControlFlow::Continue(()));
+        };
+        if state.last_seq != Some(snap.after_seq) {
+            return Err(LogError::corrupt(
+                name,
+                Place::Seq(snap.after_seq),
+                format!(
+                    "a snapshot after seq {} follows event {:?}",
+                    snap.after_seq, state.last_seq
+                ),
+            ));
         }
-        let env = decode_event(name, &m, &mut dec)?;
-        cont.check(name, &env)?;
-        reduce(model, &mut state, &env).map_err(|source| LogError::Reduce {
-            file: name.to_string(),
-            source,
-        })?;
+        let a = snap.state.to_bytes();
+        let b = state.to_bytes();
+        if a != b {
+            let first = a
+                .iter()
+                .zip(&b)
+                .position(|(x, y)| x != y)
+                .unwrap_or(a.len().min(b.len()));
+            return Err(LogError::SnapshotMismatch {
+                file: name.to_string(),
+                after_seq: snap.after_seq,
+                first_diff_byte: first as u64,
+                snapshot_len: a.len() as u64,
+                folded_len: b.len() as u64,
+            });
+        }
+        checked += 1;
         Ok(ControlFlow::Continue(()))
     })?;
-    check_complete(reader, &cont)?;
     let listed = reader.toc().snapshots.len();
     if checked as usize != listed {
         return Err(LogError::corrupt(

@@ -2,7 +2,8 @@
 //! [`Sources`], the texts a model compiles from and a log attaches, and assembles them back
 //! from a log's attachments (the roles `lfd.run` names, in the writer's order: one assembly for
 //! the reader and for resume). Paths in a scenario are relative to the scenario file's folder.
-//! Every error names the file that failed.
+//! Every error names the file that failed. Every file is read under a size cap
+//! ([`MAX_SOURCE_BYTES`]), a recorded demonstration under a row cap ([`MAX_DEMO_ROWS`]).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -37,9 +38,46 @@ pub enum SourceError {
     Scenario(#[from] ScenarioError),
 }
 
+/// The largest source file read (a scenario, database, robot, skills or demo file). The
+/// largest real one is a few tens of kB; the bound keeps a scenario that names a huge file or
+/// a device (`/dev/zero`) from exhausting memory before anything can say what is wrong.
+pub const MAX_SOURCE_BYTES: u64 = 64 << 20;
+
+/// The most data rows of a recorded demonstration CSV: an hour at 240 Hz is 864,000 rows; a
+/// longer file is refused with its count before it is parsed.
+pub const MAX_DEMO_ROWS: usize = 1_000_000;
+
+/// Reads a text file of at most `cap` bytes; a larger file (or an endless device) is an error
+/// saying so, read no further than one byte past the cap.
+pub fn read_capped(path: &Path, cap: u64) -> std::io::Result<String> {
+    use std::io::Read as _;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(cap + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > cap {
+        return Err(std::io::Error::other(format!(
+            "larger than the {} MiB a source file may have (a device, or the wrong file?)",
+            cap >> 20
+        )));
+    }
+    Ok(text)
+}
+
+/// Refuses a recorded demonstration of more than [`MAX_DEMO_ROWS`] rows.
+fn check_rows(text: &str) -> Result<(), String> {
+    let rows = text.lines().count().saturating_sub(1);
+    if rows > MAX_DEMO_ROWS {
+        return Err(format!(
+            "{rows} data rows, more than the {MAX_DEMO_ROWS} a recorded demonstration may have"
+        ));
+    }
+    Ok(())
+}
+
 fn read(path: &Path) -> Result<String, SourceError> {
     // The io::Error is kept as text, not as a `source`, so the message is printed once.
-    std::fs::read_to_string(path).map_err(|e| SourceError::Read {
+    read_capped(path, MAX_SOURCE_BYTES).map_err(|e| SourceError::Read {
         path: path.display().to_string(),
         hint: if e.kind() == std::io::ErrorKind::NotFound {
             scenarios_beside(path)
@@ -92,13 +130,17 @@ pub fn load_sources(scenario: &Path) -> Result<Sources, SourceError> {
     let named_by = scenario_path.clone();
     let load = |field: &'static str, rel: &str| -> Result<SourceFile, SourceError> {
         let path = dir.join(rel);
-        let text = std::fs::read_to_string(&path).map_err(|e| SourceError::Reference {
+        let refused = |why: String| SourceError::Reference {
             scenario: named_by.clone(),
             field,
             named: rel.to_string(),
             path: path.display().to_string(),
-            why: e.to_string(),
-        })?;
+            why,
+        };
+        let text = read_capped(&path, MAX_SOURCE_BYTES).map_err(|e| refused(e.to_string()))?;
+        if field == "demo.csv" {
+            check_rows(&text).map_err(refused)?;
+        }
         Ok(SourceFile {
             path: rel.to_string(),
             text,

@@ -599,3 +599,15 @@ impl Iterator for Run {
         Some(env)
     }
 }
+
+/// The bytes of a log of `shape`'s run, recorded by [`crate::Recorder`] with the test model.
+pub fn recorded(model: &Model, shape: Shape) -> Vec<u8> {
+    let run = crate::RunMeta::of_model(model);
+    let mut rec = crate::Recorder::in_memory("test.mcap", &model.sources, &run).expect("recorder");
+    let mut state = lfd_core::State::initial(model);
+    for env in Run::all(model, shape) {
+        lfd_core::reduce(model, &mut state, &env).expect("the test run reduces");
+        rec.record(&env, &state).expect("record");
+    }
+    rec.finish().expect("finish").into_inner()
+}

@@ -772,19 +772,22 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         model: &lfd_core::Model,
         upto: Option<u64>,
     ) -> Result<State, LogError> {
-        let mut state = State::initial(model);
-        for env in reader.events_from(0)? {
-            let env = env?;
-            if upto.is_some_and(|u| env.seq > u) {
-                break;
+        use crate::fold::{fold, FoldFrom, FoldSpan, FoldUntil, Step};
+        let span = FoldSpan {
+            from: FoldFrom::Start,
+            until: upto.map_or(FoldUntil::End, |seq| FoldUntil::Event {
+                seq,
+                sim_time_ns: None,
+            }),
+            snapshots: false,
+        };
+        let folded = fold(reader, model, span, |step| {
+            if let Step::Event(env, state) = step {
+                self.record(env, state)?;
             }
-            lfd_core::reduce(model, &mut state, &env).map_err(|source| LogError::Reduce {
-                file: reader.name().to_string(),
-                source,
-            })?;
-            self.record(&env, &state)?;
-        }
-        Ok(state)
+            Ok::<_, LogError>(std::ops::ControlFlow::Continue(()))
+        })?;
+        Ok(folded.state)
     }
 
     /// Waits until every chunk closed so far is in the output ([`LogWriter::sync`]).

@@ -12,7 +12,8 @@
 use lfd_core::event::{DemoStarted, RunStarted};
 use lfd_core::state::Phase;
 use lfd_core::{
-    reduce, Envelope, Event, Model, Proposed, ReduceError, State, ENGINE_VERSION, SCHEMA_VERSION,
+    reduce_next, Envelope, Event, Model, Proposed, ReduceError, State, ENGINE_VERSION,
+    SCHEMA_VERSION,
 };
 
 use crate::demo::{DemoError, DemoPlan};
@@ -212,17 +213,14 @@ where
             what,
         })?;
         for p in batch {
-            let env = Envelope {
-                seq: state.next_seq(),
-                sim_time_ns: p.sim_time_ns,
-                event: p.event,
-            };
-            if env.seq >= MAX_EVENTS {
+            if state.next_seq() >= MAX_EVENTS {
                 return Err(RunError::TooLong(MAX_EVENTS));
             }
-            reduce(&sim.model, state, &env).map_err(|source| RunError::Reduce {
-                seed: state.seed,
-                source,
+            let env = reduce_next(&sim.model, state, p.sim_time_ns, p.event).map_err(|source| {
+                RunError::Reduce {
+                    seed: state.seed,
+                    source,
+                }
             })?;
             sink(&env, state).map_err(RunError::Sink)?;
         }

@@ -757,7 +757,8 @@ pub fn write_plots(a: &Analysis, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for fig in figures(a)? {
         let svg = dir.join(format!("{}.svg", fig.name));
-        std::fs::write(&svg, &fig.svg).with_context(|| format!("{}: writing", svg.display()))?;
+        crate::output::write_file(&svg, fig.svg.as_bytes())
+            .with_context(|| format!("{}: writing", svg.display()))?;
         files.push(svg);
         let png = dir.join(format!("{}.png", fig.name));
         let kind = kinds(a)
@@ -765,13 +766,22 @@ pub fn write_plots(a: &Analysis, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
             .find(|(_, n, _)| *n == fig.name)
             .map(|(k, _, _)| k)
             .ok_or_else(|| anyhow!("no figure named {}", fig.name))?;
-        {
+        // Drawn into the temporary file beside it (the encoder picks PNG by the extension
+        // the temporary name keeps), then synced and renamed into place.
+        let tmp = crate::output::temp_path(&png);
+        let drawn = (|| {
             let root =
-                super::png::Png::new(BitMapBackend::new(&png, SIZE), font()?).into_drawing_area();
+                super::png::Png::new(BitMapBackend::new(&tmp, SIZE), font()?).into_drawing_area();
             draw(&root, a, kind).map_err(|e| anyhow!("{}: drawing: {e}", png.display()))?;
             root.present()
                 .map_err(|e| anyhow!("{}: writing: {e}", png.display()))?;
+            drop(root);
+            crate::output::commit(&tmp, &png).with_context(|| format!("{}: writing", png.display()))
+        })();
+        if drawn.is_err() {
+            let _ = std::fs::remove_file(&tmp);
         }
+        drawn?;
         files.push(png);
     }
     Ok(files)

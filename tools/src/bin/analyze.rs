@@ -52,7 +52,8 @@ fn run_cli(args: Args) -> anyhow::Result<ExitCode> {
     }
     if let Some(file) = &args.html {
         let page = html::page(&a)?;
-        std::fs::write(file, page).with_context(|| format!("{}: writing", file.display()))?;
+        lfd_tools::output::write_file(file, page.as_bytes())
+            .with_context(|| format!("{}: writing", file.display()))?;
         eprintln!("analyze: wrote {}", file.display());
     }
     if args.json {

@@ -91,7 +91,7 @@ fn run() -> anyhow::Result<ExitCode> {
     let qdd = parse_vector("--qdd", cli.qdd.as_deref())?;
     let tau = parse_vector("--tau", cli.tau.as_deref())?;
 
-    let text = std::fs::read_to_string(&cli.urdf)
+    let text = lfd_log::read_capped(&cli.urdf, lfd_log::MAX_SOURCE_BYTES)
         .with_context(|| format!("--urdf: cannot read '{}'", cli.urdf.display()))?;
     let mut model = ArmModel::from_urdf(&text, &cli.tip)
         .with_context(|| format!("--urdf: '{}' is not a usable arm", cli.urdf.display()))?;

@@ -219,16 +219,17 @@ fn read_run(
     seed: u64,
 ) -> anyhow::Result<Result<RunOutcome, String>> {
     let (json, failed) = run_files(dir, method, seed);
-    match std::fs::read_to_string(&json) {
+    // A run's result is a few kB of JSON; the cap keeps a wrong folder from filling memory.
+    match lfd_log::read_capped(&json, lfd_log::MAX_SOURCE_BYTES) {
         Ok(text) => RunOutcome::from_analyze_json(&text, method, seed)
             .map(Ok)
             .with_context(|| format!("{}", json.display())),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            Ok(Err(match std::fs::read_to_string(&failed) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Err(
+            match lfd_log::read_capped(&failed, lfd_log::MAX_SOURCE_BYTES) {
                 Ok(why) => why.trim().to_string(),
                 Err(_) => format!("no result ({} is missing)", json.display()),
-            }))
-        }
+            },
+        )),
         Err(e) => Err(e).with_context(|| format!("reading {}", json.display())),
     }
 }
@@ -301,7 +302,7 @@ fn run(args: Args) -> anyhow::Result<ExitCode> {
         })
     );
     if let Some(path) = &args.csv {
-        std::fs::write(path, seeds_table::csv(&by_method, &failed))
+        lfd_tools::output::write_file(path, seeds_table::csv(&by_method, &failed).as_bytes())
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(if failed.is_empty() {

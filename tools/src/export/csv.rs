@@ -32,6 +32,7 @@ use lfd_log::LogReader;
 use serde_json::Value;
 
 use super::{io_err, snake_case, truncation_of, ExportError, Written};
+use crate::output::{write_file, Staged};
 
 /// Joint vectors among the event fields (named by joint in the columns).
 const JOINT_KEYS: [&str; 10] = [
@@ -331,12 +332,12 @@ pub fn export_csv(reader: &LogReader, cols: &Columns, dir: &Path) -> Result<Writ
         }
     }
     // Pass 2: the rows.
-    let mut files: BTreeMap<&'static str, (PathBuf, std::io::BufWriter<std::fs::File>)> =
-        BTreeMap::new();
+    // Each file is staged beside its path and renamed into place only after every file is
+    // whole: a failure leaves the folder as it was.
+    let mut files: BTreeMap<&'static str, (PathBuf, Staged)> = BTreeMap::new();
     for (name, t) in &tables {
         let path = dir.join(format!("{}.csv", snake_case(name)));
-        let f = std::fs::File::create(&path).map_err(io_err(&path, "creating"))?;
-        let mut w = std::io::BufWriter::new(f);
+        let mut w = Staged::create(&path).map_err(io_err(&path, "creating"))?;
         w.write_all(line(&t.columns).as_bytes())
             .map_err(io_err(&path, "writing the header"))?;
         files.insert(name, (path, w));
@@ -376,8 +377,9 @@ pub fn export_csv(reader: &LogReader, cols: &Columns, dir: &Path) -> Result<Writ
             written.last_sim_time_ns = env.sim_time_ns;
         }
     }
-    for (_, (path, mut w)) in files {
-        w.flush().map_err(io_err(&path, "writing"))?;
+    for (_, (path, w)) in files {
+        w.commit()
+            .map_err(io_err(&path, "syncing and renaming the finished file"))?;
         written.files.push(path);
     }
     let index_path = dir.join("index.csv");
@@ -392,7 +394,7 @@ pub fn export_csv(reader: &LogReader, cols: &Columns, dir: &Path) -> Result<Writ
             t.last_seq.to_string(),
         ]));
     }
-    std::fs::write(&index_path, index).map_err(io_err(&index_path, "writing"))?;
+    write_file(&index_path, index.as_bytes()).map_err(io_err(&index_path, "writing"))?;
     written.files.push(index_path);
     let log_path = dir.join("log.csv");
     let mut log = line([
@@ -411,7 +413,7 @@ pub fn export_csv(reader: &LogReader, cols: &Columns, dir: &Path) -> Result<Writ
         written.truncated.is_some().to_string(),
         written.truncated.clone().unwrap_or_default(),
     ]));
-    std::fs::write(&log_path, log).map_err(io_err(&log_path, "writing"))?;
+    write_file(&log_path, log.as_bytes()).map_err(io_err(&log_path, "writing"))?;
     written.files.push(log_path);
     Ok(written)
 }

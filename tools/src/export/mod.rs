@@ -129,8 +129,10 @@ pub fn check_not_input(log: &Path, out: &Path) -> Result<(), ExportError> {
     Ok(())
 }
 
-/// Writes a file through `<path>.partial` and renames it into place when `f` succeeds, so a
-/// failed export never leaves a file that looks complete.
+/// Writes a file through its temporary file ([`crate::output::temp_path`]) and, when `f`
+/// succeeds, syncs it and renames it into place ([`crate::output::commit`]), so a failed
+/// export never leaves a file that looks complete, and a crash leaves the old file or the
+/// whole new one.
 pub(crate) fn write_atomically<T>(
     path: &Path,
     f: impl FnOnce(std::io::BufWriter<std::fs::File>, &Path) -> Result<T, ExportError>,
@@ -138,13 +140,12 @@ pub(crate) fn write_atomically<T>(
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(io_err(dir, "creating the output directory"))?;
     }
-    let mut partial = path.as_os_str().to_owned();
-    partial.push(".partial");
-    let partial = PathBuf::from(partial);
+    let partial = crate::output::temp_path(path);
     let file = std::fs::File::create(&partial).map_err(io_err(&partial, "creating"))?;
     match f(std::io::BufWriter::new(file), &partial) {
         Ok(v) => {
-            std::fs::rename(&partial, path).map_err(io_err(path, "renaming the finished file"))?;
+            crate::output::commit(&partial, path)
+                .map_err(io_err(path, "syncing and renaming the finished file"))?;
             Ok(v)
         }
         Err(e) => {

@@ -59,6 +59,8 @@ fn run_in(dir: &Path, tool: &str, args: &[String]) -> Output {
     let exe = match tool {
         "simulate" => env!("CARGO_BIN_EXE_simulate"),
         "replay" => env!("CARGO_BIN_EXE_replay"),
+        "analyze" => env!("CARGO_BIN_EXE_analyze"),
+        "export" => env!("CARGO_BIN_EXE_export"),
         other => panic!("no binary {other}"),
     };
     Command::new(exe)
@@ -206,6 +208,25 @@ fn scenario_cases() -> Vec<(PathBuf, Case)> {
         strings(&[
             "simulate: scenarios/cucumber.toml: database = \"nowhere.toml\": cannot read \
              scenarios/nowhere.toml: ",
+        ]),
+    );
+    v.push((d, c));
+
+    // Issue 25: a source is read under a size cap, so a device that never ends is refused
+    // at once (with an unbounded read it filled memory).
+    let d = layout("database-dev-zero");
+    edit(
+        &d,
+        "scenarios/cucumber.toml",
+        "database = \"objects.toml\"",
+        "database = \"/dev/zero\"",
+    );
+    let c = simulate_case(
+        "scenario: a database that never ends (`database = \"/dev/zero\"`)",
+        "cucumber.toml",
+        strings(&[
+            "simulate: scenarios/cucumber.toml: database = \"/dev/zero\": cannot read \
+             /dev/zero: larger than the 64 MiB a source file may have",
         ]),
     );
     v.push((d, c));
@@ -426,6 +447,51 @@ fn log_cases() -> Vec<(PathBuf, Case)> {
             strings(&["replay: run.mcap: chunk at byte "]),
         ),
     ));
+
+    // Issue 25: every read checks the CRC of every chunk it uses, not only `--verify`; the
+    // message names the chunk and what still reads.
+    for (case, tool, args) in [
+        // A plain `replay` reads only the chunks from the last snapshot on; `--events` reads
+        // every chunk from seq 0.
+        (
+            "log-flipped-replay",
+            "replay",
+            &["run.mcap", "--events", "--channel", "/learn/q"][..],
+        ),
+        (
+            "log-flipped-analyze",
+            "analyze",
+            &["run.mcap", "--json"][..],
+        ),
+        (
+            "log-flipped-export",
+            "export",
+            &["run.mcap", "--jsonl", "run.jsonl"][..],
+        ),
+    ] {
+        let d = log_case(case, |b| {
+            let at = b.len() / 4;
+            b[at] ^= 0x10;
+        });
+        v.push((
+            d,
+            Case {
+                what: match tool {
+                    "replay" => "log: a flipped byte in a chunk (`replay --events`, which reads every chunk)",
+                    "analyze" => "log: a flipped byte in a chunk (`analyze`)",
+                    _ => "log: a flipped byte in a chunk (`export`)",
+                },
+                tool,
+                args: strings(args),
+                code: 2,
+                says: vec![
+                    format!("{tool}: run.mcap: chunk at byte "),
+                    ": Chunk CRC failed (expected ".to_string(),
+                    "the chunks before it are intact: `replay run.mcap --until ".to_string(),
+                ],
+            },
+        ));
+    }
 
     let d = log_case("log-summary-flipped", |b| {
         let at = b.len() - 300;

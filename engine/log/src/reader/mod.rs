@@ -41,10 +41,7 @@ pub use events::Events;
 pub use index::ChunkSpan;
 pub use open::{LogReader, MEMORY_NAME};
 
-#[cfg(test)]
-pub(crate) use decode::Msg;
 pub(crate) use decode::{
-    decode_event, decode_event_from, decode_payload, decode_snapshot, guarded, snapshot_head,
-    Continuity,
+    decode_event_from, decode_payload, decode_snapshot, guarded, snapshot_head, Continuity, Msg,
 };
 pub(crate) use prefetch::Span;

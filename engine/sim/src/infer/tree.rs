@@ -54,9 +54,11 @@ impl Vocabulary {
     pub fn code(&self, class: Option<&str>) -> u8 {
         match class {
             None => 0,
+            // `parse_examples` admits at most MAX_CLASSES, so every code fits; saturate
+            // rather than wrap for a vocabulary built by hand.
             Some(c) => match self.classes.binary_search_by(|k| k.as_str().cmp(c)) {
-                Ok(i) => 1 + i as u8,
-                Err(_) => 1 + self.classes.len() as u8,
+                Ok(i) => u8::try_from(1 + i).unwrap_or(u8::MAX),
+                Err(_) => u8::try_from(1 + self.classes.len()).unwrap_or(u8::MAX),
             },
         }
     }
@@ -130,7 +132,13 @@ pub enum ExamplesError {
         count: usize,
         max: usize,
     },
+    /// Class codes are one byte (0 none, 1.. the classes, one more for an unseen class).
+    #[error("{file}: {count} object classes; at most {MAX_CLASSES} (their codes are one byte)")]
+    TooManyClasses { file: String, count: usize },
 }
+
+/// Most object classes the examples may name: codes 1..=254, 255 for an unseen class.
+pub const MAX_CLASSES: usize = u8::MAX as usize - 1;
 
 /// Most labelled segments a file may hold (every loop over them is bounded).
 pub const MAX_EXAMPLES: usize = 100_000;
@@ -177,6 +185,12 @@ pub fn parse_examples(file: &str, text: &str) -> Result<(Vec<Example>, Vocabular
         .collect();
     classes.sort();
     classes.dedup();
+    if classes.len() > MAX_CLASSES {
+        return Err(ExamplesError::TooManyClasses {
+            file: file.into(),
+            count: classes.len(),
+        });
+    }
     let vocab = Vocabulary { classes };
     let mut out = Vec::with_capacity(rows.len());
     for (line, f) in rows {
@@ -480,5 +494,24 @@ mod tests {
         assert!(e.contains("column `skill`: `pour`"), "{e}");
         let e = parse_examples("s.csv", &rows("")).unwrap_err().to_string();
         assert!(e.contains("no labelled segment"), "{e}");
+    }
+
+    #[test]
+    fn more_classes_than_a_byte_codes_are_refused_not_wrapped() {
+        let body = |n: usize| -> String {
+            (0..n)
+                .map(|i| format!("a,0,1,0,0,none,class{i:03},approach\n"))
+                .collect()
+        };
+        let (_, vocab) = parse_examples("s.csv", &rows(&body(MAX_CLASSES))).unwrap();
+        assert_eq!(vocab.code(Some("class253")), 254);
+        assert_eq!(vocab.code(Some("unseen")), 255);
+        let e = parse_examples("s.csv", &rows(&body(MAX_CLASSES + 1)))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            e,
+            "s.csv: 255 object classes; at most 254 (their codes are one byte)"
+        );
     }
 }

@@ -7,7 +7,7 @@
 use lfd_core::event::{DemoSource, DemoStarted, PolicyInferred, PolicyStep, RunStarted};
 use lfd_core::scenario::{ObjectDatabase, SourceFile, Sources};
 use lfd_core::types::{Joints, ObjectId, Skill};
-use lfd_core::{reduce, Envelope, Event, Model, State, ENGINE_VERSION, SCHEMA_VERSION};
+use lfd_core::{reduce_next, Event, Model, State, ENGINE_VERSION, SCHEMA_VERSION};
 use nalgebra::{Point3, Vector3};
 
 use super::{extent, initial_grasp, spawn_from_state, WorldModel, GRASP_Z_M};
@@ -135,12 +135,7 @@ pub fn fold(
 ) -> Result<(), String> {
     let t = state.sim_time_ns + dt_ns;
     for event in events {
-        let env = Envelope {
-            seq: state.next_seq(),
-            sim_time_ns: t,
-            event,
-        };
-        reduce(model, state, &env).map_err(|e| e.to_string())?;
+        reduce_next(model, state, t, event).map_err(|e| e.to_string())?;
     }
     Ok(())
 }
