@@ -407,7 +407,11 @@ fn log_flipped_byte_in_a_chunk() {
     assert!(e.to_string().starts_with(&prefix), "{e}");
     // ... and so does every plain read that uses the chunk (issue 25: a flip inside a float
     // decoded, and the altered history replayed without a word).
-    let e = replay_until(&r, &model, Marker::End).expect_err("the CRC");
+    // (A replay into the chunk: one to the end reads only the chunks from the last snapshot.)
+    let inside = Marker::TimeNs((c.start_time_ns + c.end_time_ns) / 2);
+    let Err(e) = replay_until(&r, &model, inside) else {
+        panic!("the damaged chunk was replayed");
+    };
     assert_eq!(e.exit_code(), 2);
     let e = e.to_string();
     assert!(e.starts_with(&prefix), "{e}");

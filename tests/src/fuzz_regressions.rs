@@ -22,7 +22,7 @@ fn dir(target: &str) -> PathBuf {
 }
 
 /// The fuzz targets of `fuzz/fuzz_targets/`, each with a folder of kept inputs.
-const TARGETS: [&str; 3] = ["log_reader", "scenario", "demo_csv"];
+const TARGETS: [&str; 4] = ["log_reader", "chunk_crc", "scenario", "demo_csv"];
 
 fn inputs(target: &str) -> Vec<PathBuf> {
     let d = dir(target);
@@ -258,7 +258,17 @@ fn every_kept_csv_input_gives_a_clear_error_or_parses() {
 fn snapshot_with_a_huge_length_prefix() {
     let name = "snapshot-huge-length-prefix.mcap";
     let bytes = std::fs::read(dir("log_reader").join(name)).expect("read the input");
-    let errors = no_panic(name, || log_errors(name, bytes));
+    // A later chunk of the input is malformed too: since issue 25 a whole chunk that fails is
+    // damage, refused at open, naming it and the cut that reads the chunks before it ...
+    let errors = no_panic(name, || log_errors(name, bytes.clone()));
+    assert!(
+        errors.iter().any(|e| e.contains("chunk at byte 26977: ")
+            && e.contains("damaged, not cut off")
+            && e.contains("cut at byte 26977")),
+        "{errors:#?}"
+    );
+    // ... and the input cut there still reaches the snapshot's huge length prefix.
+    let errors = no_panic(name, || log_errors(name, bytes[..26977].to_vec()));
     assert!(
         errors
             .iter()
@@ -318,4 +328,45 @@ fn crafted_logs_of_the_allocation_bounds() {
             "{name}: {errors:#?}"
         );
     }
+}
+
+/// `chunk_crc`'s property on its kept inputs: bit flips (5 bytes each: a u32 LE offset modulo
+/// the file's length, an XOR mask) of the version-3 golden log never change what a read or a
+/// fold that succeeds returns (issue 25: a flip inside a float used to replay silently).
+#[test]
+fn every_kept_chunk_flip_is_refused_or_harmless() {
+    let log = std::fs::read(lfd_tests::repo_root().join("golden/logs/v3-cucumber_short.mcap"))
+        .expect("the golden log");
+    let ok = LogReader::from_bytes(log.clone()).expect("the golden log opens");
+    let model = ok.compile_model().expect("its model");
+    let events: Vec<_> = ok.events_from(0).unwrap().map(Result::unwrap).collect();
+    let state = fold_all(&ok, &model, |_, _| {}).unwrap().to_bytes();
+    let mut refused = 0;
+    for p in inputs("chunk_crc") {
+        let name = name_of(&p);
+        let mut bytes = log.clone();
+        for flip in std::fs::read(&p).expect("read the input").chunks_exact(5) {
+            let at = u32::from_le_bytes([flip[0], flip[1], flip[2], flip[3]]) as usize;
+            bytes[at % log.len()] ^= flip[4];
+        }
+        let Ok(r) = no_panic(&name, || LogReader::from_bytes(bytes)) else {
+            refused += 1;
+            continue;
+        };
+        let read = no_panic(&name, || {
+            r.events_from(0)
+                .and_then(|e| e.collect::<Result<Vec<_>, _>>())
+        });
+        match read {
+            Ok(got) => assert!(got == events, "{name}: read without an error, other events"),
+            Err(_) => refused += 1,
+        }
+        if let Ok(s) = no_panic(&name, || fold_all(&r, &model, |_, _| {})) {
+            assert!(
+                s.to_bytes() == state,
+                "{name}: folded without an error, another State"
+            );
+        }
+    }
+    assert!(refused >= 3, "only {refused} kept flips were refused");
 }

@@ -217,9 +217,10 @@ impl<'n> Recovery<'n> {
         self.corrupt(
             Place::Chunk(at),
             format!(
-                "{}: the log has no summary and this chunk is damaged, not cut off; {through}:                  a copy cut at byte {at} (`head -c {at} {name} > cut.mcap`) reads as a truncated                  log up to them, and `simulate --resume cut.mcap` completes its run",
+                "{}: the log has no summary and this chunk is damaged, not cut off; {through}: \
+                 a copy of the log cut at byte {at} (`head -c {at}`) reads as a truncated log \
+                 up to them, and `simulate --resume` on the copy completes its run",
                 chunk_damage(e),
-                name = self.name
             ),
         )
     }
