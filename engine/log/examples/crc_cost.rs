@@ -10,7 +10,7 @@
 //! speed as a fraction of the raw read's (the target: ≥ 70%).
 //!
 //! Usage: `cargo run --release -p lfd-log --example crc_cost -- LOG.mcap [ROUNDS]` (default
-//! 7); `tools/bench/crc_cost.sh` runs it on the default run's log.
+//! 7); `tools/bench/log_trust.sh` runs it on the default run's log.
 
 use std::time::Instant;
 
