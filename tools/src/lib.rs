@@ -7,6 +7,7 @@ pub mod events;
 pub mod export;
 pub mod import;
 pub mod method;
+pub mod output;
 pub mod run;
 pub mod seeds_outcome;
 pub mod seeds_table;
