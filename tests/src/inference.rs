@@ -14,7 +14,7 @@ use std::path::PathBuf;
 
 use lfd_core::scenario::demo::{DemoAction, DemoSpec};
 use lfd_core::scenario::{Model, SourceFile, Sources};
-use lfd_core::state::{DemoFrame, DemoState};
+use lfd_core::state::DemoState;
 use lfd_core::types::{ContactFeature, Skill};
 use lfd_sim::demo::{DemoPlan, GroundTruthContact, GroundTruthSegment};
 use lfd_sim::infer::{infer, InferModel, Inference};
@@ -74,25 +74,7 @@ pub(crate) fn model(name: &str) -> Model {
 
 /// Every frame of a plan, as the reducer would fold them.
 fn perceive(plan: &DemoPlan, seed: u64) -> DemoState {
-    let started = plan.started();
-    let mut pos = 0u128;
-    let mut frames = Vec::with_capacity(started.frame_count as usize);
-    for k in 0..started.frame_count {
-        let f = plan.frame(k, seed, pos);
-        assert!(f.rng_demo_word_pos >= pos, "the demo stream went back");
-        pos = f.rng_demo_word_pos;
-        frames.push(DemoFrame {
-            frame_time_ns: f.frame_time_ns,
-            joints: f.joints,
-            objects: f.objects,
-        });
-    }
-    DemoState {
-        source: Some(started.source),
-        frame_count: started.frame_count,
-        rate_hz: started.rate_hz,
-        frames,
-    }
+    plan.perceive_all(seed)
 }
 
 pub(crate) fn run(m: &Model, seed: u64) -> (DemoPlan, Inference) {
