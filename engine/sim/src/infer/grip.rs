@@ -244,6 +244,14 @@ mod tests {
         assert!((24..=25).contains(&last), "release after {last}: {held:?}");
     }
 
+    /// What one hand holds of one object at 10 Hz, with the committed thresholds.
+    fn held_by(class: &ObjectClass, c: &[V3], wrist: &[V3], tip: &[V3]) -> Vec<Option<ObjectId>> {
+        let t: Vec<f64> = (0..c.len()).map(|k| k as f64 * 0.1).collect();
+        let h = HandTracks { wrist, tip };
+        let c = c.to_vec();
+        held_objects(&[class], &[c], &[0.0], &t, 10.0, &h, &Thresholds::DEFAULT)
+    }
+
     fn rolling_pin() -> ObjectClass {
         ObjectClass {
             radius_m: 0.025,
@@ -257,7 +265,6 @@ mod tests {
         // 10 Hz: a 45 cm pin rests (0–9), is rolled 30 cm out and back by two hands at its
         // handles 15 cm either side of its centroid (10–29), rests again; a third hand that starts
         // beside it moves away from it at 30 cm/s while it rolls.
-        let t: Vec<f64> = (0..40).map(|k| k as f64 * 0.1).collect();
         let x = |k: usize| {
             let s = (k as f64 - 10.0).clamp(0.0, 20.0);
             0.5 + 0.03 * if s <= 10.0 { s } else { 20.0 - s }
@@ -278,19 +285,7 @@ mod tests {
         let class = rolling_pin();
         for dy in [0.15, -0.15] {
             let (wrist, tip) = hand_at(dy);
-            let h = HandTracks {
-                wrist: &wrist,
-                tip: &tip,
-            };
-            let held = held_objects(
-                &[&class],
-                std::slice::from_ref(&pin),
-                &[0.0],
-                &t,
-                10.0,
-                &h,
-                &Thresholds::DEFAULT,
-            );
+            let held = held_by(&class, &pin, &wrist, &tip);
             assert!(
                 (11..=28).all(|k| held[k] == Some(0)),
                 "the hand at y {dy} holds the pin while it rolls: {held:?}"
@@ -301,19 +296,7 @@ mod tests {
             .map(|k| V3::new(0.65, 0.05 + 0.03 * k as f64, 0.05))
             .collect();
         let wrist: Vec<V3> = tip.iter().map(|p| p + V3::new(-0.08, 0.0, 0.0)).collect();
-        let h = HandTracks {
-            wrist: &wrist,
-            tip: &tip,
-        };
-        let held = held_objects(
-            &[&class],
-            &[pin],
-            &[0.0],
-            &t,
-            10.0,
-            &h,
-            &Thresholds::DEFAULT,
-        );
+        let held = held_by(&class, &pin, &wrist, &tip);
         assert!(
             held.iter().all(Option::is_none),
             "a hand passing by: {held:?}"
