@@ -1,13 +1,15 @@
-//! Schema version 3 (issue 18) changes the bytes of the 1 kHz channels, not the events: the
-//! golden v2 log's events, recorded by this build, read back bit for bit and fold to the same
-//! State; a seek to any seq of a v3 log (from its snapshot, through the compact deltas) gives
-//! the State of the fold from seq 0; and the tick channels take fewer payload bytes.
+//! Schema versions 3 (issue 18) and 4 (issue 25) change the bytes of the log, not the events:
+//! the golden v2 and v3 logs' events, recorded by this build (version 4: zstd chunks, predicted
+//! tick channels, snapshots without the demonstration's frames), read back bit for bit and fold
+//! to the same State; a seek to any seq of such a log (from its snapshot, whose frames come
+//! back from the events, through the predicted messages) gives the State of the fold from seq
+//! 0; and the log takes far fewer bytes.
 
 use lfd_core::{codec, Envelope, Marker, Model, State, SCHEMA_VERSION};
 use lfd_log::{fold_all, replay_until, verify_snapshots, LogReader, Recorder};
 
-fn golden_v2() -> LogReader {
-    let path = lfd_tests::repo_root().join("golden/logs/v2-cucumber_short.mcap");
+fn golden(version: u32) -> LogReader {
+    let path = lfd_tests::repo_root().join(format!("golden/logs/v{version}-cucumber_short.mcap"));
     LogReader::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
@@ -17,48 +19,54 @@ fn event_bytes(reader: &LogReader) -> Vec<Vec<u8>> {
     events.iter().map(codec::encode).collect()
 }
 
-/// The v2 log re-recorded by this build (schema version 3), and the model of both.
-fn as_v3(old: &LogReader) -> (Model, LogReader, State) {
+/// An older log re-recorded by this build (schema version 4), and the model of both.
+fn as_current(old: &LogReader) -> (Model, LogReader, State) {
     let model = Model::compile(&old.sources(), Some(old.run_meta().seed)).unwrap();
     let mut run = old.run_meta().clone();
     run.schema_version = SCHEMA_VERSION;
-    let mut rec = Recorder::in_memory("v3.mcap", &old.sources(), &run).unwrap();
+    let mut rec = Recorder::in_memory("v4.mcap", &old.sources(), &run).unwrap();
     let end = rec.rewrite_from(old, &model, None).unwrap();
     let bytes = rec.finish().unwrap().into_inner();
     (
         model,
-        LogReader::from_bytes_named("v3.mcap", bytes).unwrap(),
+        LogReader::from_bytes_named("v4.mcap", bytes).unwrap(),
         end,
     )
 }
 
 #[test]
-fn a_v2_log_recorded_as_v3_holds_the_same_events_and_folds_to_the_same_state() {
-    assert_eq!(SCHEMA_VERSION, 3);
-    let old = golden_v2();
-    assert_eq!(old.run_meta().schema_version, 2);
-    let (model, new, end_written) = as_v3(&old);
-    assert_eq!(new.run_meta().schema_version, 3);
-    let (a, b) = (event_bytes(&old), event_bytes(&new));
-    assert!(a.len() > 1000, "the golden v2 log has {} events", a.len());
-    assert_eq!(a.len(), b.len());
-    if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
-        panic!("event seq {i} differs after the round trip through version 3");
+fn older_logs_recorded_as_v4_hold_the_same_events_and_fold_to_the_same_state() {
+    assert_eq!(SCHEMA_VERSION, 4);
+    for version in [2, 3] {
+        let old = golden(version);
+        assert_eq!(old.run_meta().schema_version, version);
+        let (model, new, end_written) = as_current(&old);
+        assert_eq!(new.run_meta().schema_version, 4);
+        let (a, b) = (event_bytes(&old), event_bytes(&new));
+        assert!(
+            a.len() > 1000,
+            "the golden v{version} log has {} events",
+            a.len()
+        );
+        assert_eq!(a.len(), b.len());
+        if let Some(i) = (0..a.len()).find(|&i| a[i] != b[i]) {
+            panic!("v{version}: event seq {i} differs after the round trip through version 4");
+        }
+        let snapshots = verify_snapshots(&new, &model).unwrap();
+        assert_eq!(snapshots, verify_snapshots(&old, &model).unwrap());
+        let end_old = fold_all(&old, &model, |_, _| {}).unwrap();
+        let end_new = fold_all(&new, &model, |_, _| {}).unwrap();
+        assert_eq!(end_new.to_bytes(), end_old.to_bytes());
+        assert_eq!(end_written.to_bytes(), end_old.to_bytes());
     }
-    let snapshots = verify_snapshots(&new, &model).unwrap();
-    assert_eq!(snapshots, verify_snapshots(&old, &model).unwrap());
-    let end_old = fold_all(&old, &model, |_, _| {}).unwrap();
-    let end_new = fold_all(&new, &model, |_, _| {}).unwrap();
-    assert_eq!(end_new.to_bytes(), end_old.to_bytes());
-    assert_eq!(end_written.to_bytes(), end_old.to_bytes());
 }
 
 /// Every seek lands on the folded State: at every snapshot's event and the one after it, at
 /// every marker, and at a stride of seqs in between (each from its nearest snapshot, so most
 /// reads begin among deltas whose previous message lies before the read).
 #[test]
-fn a_seek_into_a_v3_log_equals_the_fold_from_seq_0() {
-    let (model, log, _) = as_v3(&golden_v2());
+fn a_seek_into_a_v4_log_equals_the_fold_from_seq_0() {
+    let (model, log, _) = as_current(&golden(3));
     let mut folded: Vec<Vec<u8>> = Vec::new();
     fold_all(&log, &model, |_, st| folded.push(st.to_bytes())).unwrap();
     let toc = log.toc();
@@ -82,11 +90,12 @@ fn a_seek_into_a_v3_log_equals_the_fold_from_seq_0() {
     }
 }
 
-/// The point of version 3: the 1 kHz channels carry fewer payload bytes than version 2's.
+/// The point of version 4: the same events in under 40% of version 3's bytes (the short golden
+/// run is mostly demonstration: its snapshots, which held the frames, shrink the most).
 #[test]
-fn the_tick_channels_take_fewer_bytes_in_v3() {
-    let old = golden_v2();
-    let (_, new, _) = as_v3(&old);
+fn the_same_events_take_far_fewer_bytes_in_v4() {
+    let old = golden(3);
+    let (_, new, _) = as_current(&old);
     let payload = |r: &LogReader, topic: &str| -> usize {
         r.message_bytes_by_topic()
             .unwrap()
@@ -94,11 +103,11 @@ fn the_tick_channels_take_fewer_bytes_in_v3() {
             .find(|(t, _)| t == topic)
             .map_or(0, |(_, b)| b)
     };
-    for topic in ["/exec/command", "/world/step"] {
-        let (a, b) = (payload(&old, topic), payload(&new, topic));
-        assert!(
-            a > 0 && b * 10 < a * 8,
-            "{topic}: {b} bytes in v3 against {a} in v2"
-        );
-    }
+    let (a, b) = (old.len_bytes(), new.len_bytes());
+    assert!(b * 10 < a * 4, "{b} bytes in v4 against {a} in v3");
+    let (a, b) = (payload(&old, "/snapshot"), payload(&new, "/snapshot"));
+    assert!(
+        b > 0 && b * 5 < a,
+        "/snapshot: {b} bytes in v4 against {a} in v3"
+    );
 }

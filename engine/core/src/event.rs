@@ -15,13 +15,17 @@ use crate::types::{ContactFeature, FailureReason, Joints, ObjectId, Skill, Vec3}
 /// from its own sources. 3: the 1 kHz channels `/exec/command` and `/world/step` are written in
 /// the compact encoding of `lfd_log::compact` (a primitive equal to the channel's previous
 /// message is not repeated); the event types and every other channel are as in version 2.
-pub const SCHEMA_VERSION: u32 = 3;
+/// 4: chunks are zstd-compressed; `/exec/command`, `/world/step` and `/sensor/wrench` are
+/// predicted from the channel's two previous messages instead of masked; a snapshot holds no
+/// demonstration frames (they are the `/demo/frame` events); no message indexes. The event
+/// types are as in version 3 (`lfd_log::compact`, `lfd_log::snapshot`).
+pub const SCHEMA_VERSION: u32 = 4;
 /// Versions this build reads. Version 1 encodes every payload as version 2 does; only its model
 /// digest hashed the scenario's path as it was typed ([`crate::scenario::Sources::digest_v1`]).
-/// Version 2 holds the same events as version 3, every message in plain bincode. Both replay,
-/// verify their snapshots and analyse; neither can be re-simulated byte for byte (a new run
-/// writes version 3) or resumed.
-pub const READABLE_SCHEMA_VERSIONS: [u32; 3] = [1, 2, 3];
+/// Version 2 holds the same events as version 3, every message in plain bincode; version 3 the
+/// same events as version 4 in its own encoding. All replay, verify their snapshots and
+/// analyse; none can be re-simulated byte for byte (a new run writes version 4) or resumed.
+pub const READABLE_SCHEMA_VERSIONS: [u32; 4] = [1, 2, 3, 4];
 
 /// The envelope of every event.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

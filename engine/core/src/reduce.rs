@@ -546,11 +546,7 @@ fn apply(state: &mut State, env: &Envelope) {
         }
         Event::DemoFramePerceived(f) => {
             state.rng.demo = f.rng_demo_word_pos;
-            state.demo.frames.push(DemoFrame {
-                frame_time_ns: f.frame_time_ns,
-                joints: f.joints.clone(),
-                objects: f.objects.clone(),
-            });
+            state.demo.frames.push(DemoFrame::perceived(f));
             if state.demo.complete() {
                 state.phase = Phase::Inference;
             }

@@ -44,6 +44,18 @@ pub struct DemoFrame {
     pub objects: Vec<ObjectDetection>,
 }
 
+impl DemoFrame {
+    /// The frame a `DemoFramePerceived` adds to the state (the reducer's, and the log reader's
+    /// when it restores a snapshot's frames from the events).
+    pub fn perceived(f: &crate::event::DemoFramePerceived) -> DemoFrame {
+        DemoFrame {
+            frame_time_ns: f.frame_time_ns,
+            joints: f.joints.clone(),
+            objects: f.objects.clone(),
+        }
+    }
+}
+
 /// The demonstration as perceived so far.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct DemoState {

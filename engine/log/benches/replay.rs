@@ -79,7 +79,7 @@ fn raw_pass(bytes: &[u8]) -> (u64, u64) {
 }
 
 /// The event payloads of a log, in order (snapshots left out).
-fn payloads(bytes: &[u8]) -> Vec<(Channel, Vec<u8>)> {
+fn payloads(bytes: &[u8]) -> Vec<(Channel, u32, Vec<u8>)> {
     mcap::MessageStream::new(bytes)
         .expect("stream")
         .map(|m| m.expect("message"))
@@ -87,21 +87,26 @@ fn payloads(bytes: &[u8]) -> Vec<(Channel, Vec<u8>)> {
         .map(|m| {
             (
                 Channel::from_topic(&m.channel.topic).expect("channel"),
+                m.sequence,
                 m.data.into_owned(),
             )
         })
         .collect()
 }
 
-/// Decodes the payloads in file order (schema version 3: the 1 kHz channels are deltas).
-fn decode_all(payloads: &[(Channel, Vec<u8>)]) -> impl Iterator<Item = lfd_core::Envelope> + '_ {
+/// Decodes the payloads in file order (the 1 kHz channels are compacted: lfd_log::compact).
+fn decode_all(
+    payloads: &[(Channel, u32, Vec<u8>)],
+) -> impl Iterator<Item = lfd_core::Envelope> + '_ {
     let mut dec = Decoder::new(lfd_core::SCHEMA_VERSION);
-    payloads
-        .iter()
-        .map(move |(ch, p)| match dec.decode(*ch, p).expect("decode") {
+    payloads.iter().map(
+        move |(ch, sq, p)| match dec.decode(*ch, *sq, p).expect("decode") {
             Decoded::Event(env) => env,
-            Decoded::Unanchored { seq } => panic!("seq {seq}: a delta in a read from the start"),
-        })
+            Decoded::Unanchored { sequence } => {
+                panic!("sequence {sequence}: a delta in a read from the start")
+            }
+        },
+    )
 }
 
 fn benches(c: &mut Criterion) {

@@ -1,5 +1,5 @@
 //! The writer's limit (issue 18): the time to write a log's own messages again through the MCAP
-//! writer with the log's options (`lfd_log::write_options`: uncompressed chunks, CRCs, indexes),
+//! writer with the log's options (`lfd_log::write_options`: zstd chunks, CRCs, chunk indexes),
 //! and with LZ4 chunks (`write_options_lz4`, the options of schema version 2) for comparison, on
 //! one thread, into memory, with a chunk closed where the log closed one. Nothing else runs: no
 //! simulation, no encoding of events, no reduce. `tools/bench/report.sh` prints it beside
@@ -98,7 +98,7 @@ fn main() {
     type Options = fn() -> mcap::WriteOptions;
     let options: [(&str, Options); 2] = [
         (
-            "uncompressed chunks (the log's options)",
+            "zstd chunks (the log's options, version 4)",
             lfd_log::write_options,
         ),
         (

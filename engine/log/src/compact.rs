@@ -1,49 +1,84 @@
-//! The compact encoding of the two 1 kHz channels in schema version 3 (issue 18): `/exec/command`
-//! (`SkillCommanded`) and `/world/step` (`WorldStepped`) were 79% of a log's payload, and most of
-//! each message repeats the previous one (the phase's start, the gains' targets, the anchor, the
-//! hand's fingers and tactile cells while the hand does not move). The log holds what the reducer
-//! needs; it need not repeat what the previous message already said.
+//! The compact encoding of the 1 kHz channels: `/exec/command` (`SkillCommanded`),
+//! `/world/step` (`WorldStepped`) and, from schema version 4, `/sensor/wrench`
+//! (`WrenchSampled`), the bulk of a log's payload. Most of each message repeats or continues the
+//! previous one (the phase's start, the gains' targets, the hand while it does not move, joint
+//! angles that move smoothly); the log holds what the reducer needs, not what the previous
+//! messages already say.
 //!
-//! A message on those channels is `tag ‖ seq (u64 LE) ‖ sim_time_ns (u64 LE) ‖ body`:
-//! - tag [`WHOLE`]: the body is the event's bincode bytes (lfd's configuration), as in v2;
-//! - tag [`DELTA`]: the event's bincode bytes have the length of the channel's previous
-//!   message's; they are cut into pieces along the layout ([`crate::layout`]: one piece per
-//!   number, bool, Option tag, …) of the last whole message, and the body is a bit mask with one
-//!   bit per piece, then the bytes of the pieces that differ, in order; every other piece has the
-//!   previous message's bytes. The cut is only a way to slice equal-length byte strings (the
-//!   writer and the reader slice both the same way), so the event decodes bit for bit whatever
-//!   its values: every f64 is the one the live run folded. The layout is computed at whole
-//!   messages only (a serde walk per message cost as much as the bytes it saved).
+//! Version 4 (written): a message on those channels is a tag byte and a body:
+//! - tag [`WHOLE`]: the body is the envelope's bincode bytes (lfd's configuration);
+//! - tag [`PREDICTED`]: the envelope's bincode bytes have the length of the channel's previous
+//!   message's, and the body is their residuals against a prediction from the channel's two
+//!   previous messages ([`crate::predict`]), seq and time included (on a channel they advance
+//!   by the same step every tick, so their residuals are zero).
+//!
+//! Version 3 (read only): `tag ‖ seq (u64 LE) ‖ sim_time_ns (u64 LE) ‖ body`, tag [`WHOLE`]
+//! with the event's bincode bytes, or tag [`DELTA`]: the event's bincode bytes have the length
+//! of the channel's previous message's; they are cut into pieces along the layout
+//! ([`crate::layout`]) of the last whole message, and the body is a bit mask with one bit per
+//! piece, then the bytes of the pieces that differ, in order.
+//!
+//! Either way the cut is only a way to slice equal-length byte strings (writer and reader slice
+//! both the same way), so the event decodes bit for bit whatever its values. The layout is
+//! computed at whole messages only (a serde walk per message cost as much as the bytes saved).
 //!
 //! The writer's [`Compactor`] writes a message whole after every reset: each snapshot, each
 //! event that is not a tick's fact (every marker event among them: a skill start, an attempt's
 //! evaluation, a PIK, a segment), and the first event of every simulated second (the event a
 //! per-second snapshot follows). A read starts at a snapshot's or a marker's time, so every
-//! event from the seq it asks for has its previous message in what it reads; a delta read
-//! without it (an event of the same time before the seq asked for) is [`Decoded::Unanchored`]
-//! and is skipped. Every other channel's messages are the envelope's bincode bytes, as in v2.
-//! A field added to either event is compacted like the others: nothing here names a field.
-//! This module encodes and decodes bytes; it reads no file and decides nothing about a run.
+//! event from the seq it asks for has its previous messages in what it reads; a compacted
+//! message read without them (an event of the same time before the seq asked for) is
+//! [`Decoded::Unanchored`] and is skipped. Every other channel's messages are the envelope's
+//! bincode bytes. A field added to any event is compacted like the others: nothing here names
+//! a field. This module encodes and decodes bytes; it reads no file and decides nothing.
 
 use lfd_core::codec::encode_into;
 use lfd_core::types::NS_PER_S;
 use lfd_core::{Channel, Envelope, Event};
 
+use crate::predict::{self, Unit};
 use crate::reader::decode_payload;
 
 /// The message holds the event's bincode bytes.
 pub const WHOLE: u8 = 0;
-/// The message holds the primitives that differ from the channel's previous message.
+/// Version 3: the message holds the primitives that differ from the channel's previous message.
 pub const DELTA: u8 = 1;
-/// `tag ‖ seq ‖ sim_time_ns`.
+/// Version 4: the message holds the residuals of a prediction ([`crate::predict`]).
+pub const PREDICTED: u8 = 2;
+/// Version 3: `tag ‖ seq ‖ sim_time_ns`.
 const HEAD: usize = 17;
+/// Compacted channels (of the newest version).
+const SLOTS: usize = 3;
 
-/// The slot of a compacted channel.
-fn slot(channel: Channel) -> Option<usize> {
-    match channel {
-        Channel::ExecCommand => Some(0),
-        Channel::WorldStep => Some(1),
-        _ => None,
+/// How a log's schema version encodes its messages.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Form {
+    /// Versions 1 and 2: every message is the envelope's bincode bytes.
+    Plain,
+    /// Version 3: masks of changed pieces on two channels.
+    Masked,
+    /// Version 4: predictions on three channels.
+    Predicted,
+}
+
+impl Form {
+    fn of(schema_version: u32) -> Form {
+        match schema_version {
+            0..=2 => Form::Plain,
+            3 => Form::Masked,
+            _ => Form::Predicted,
+        }
+    }
+
+    /// The slot of a compacted channel.
+    fn slot(self, channel: Channel) -> Option<usize> {
+        match (self, channel) {
+            (Form::Plain, _) => None,
+            (_, Channel::ExecCommand) => Some(0),
+            (_, Channel::WorldStep) => Some(1),
+            (Form::Predicted, Channel::SensorWrench) => Some(2),
+            _ => None,
+        }
     }
 }
 
@@ -59,20 +94,44 @@ fn is_tick_fact(event: &Event) -> bool {
     )
 }
 
-/// A compacted channel's previous message: its event's bincode bytes and their layout.
+/// A compacted channel's previous messages: the last one's bincode bytes, its layout (as
+/// [`Unit`]s for a prediction), and the one before it when it has the same length.
 #[derive(Debug, Default)]
 struct Prev {
     body: Vec<u8>,
+    older: Vec<u8>,
     layout: Vec<u32>,
+    units: Vec<Unit>,
     valid: bool,
+    older_valid: bool,
 }
 
-/// Encodes events for a schema-version-3 log, in seq order (see the module docs).
+impl Prev {
+    /// The message before the last, when a prediction may use it.
+    fn older(&self) -> Option<&[u8]> {
+        self.older_valid.then_some(&self.older[..])
+    }
+
+    /// `body` (the new message's bytes, swapped in) becomes the last message; a whole message
+    /// (`whole`) recomputes the layout and forgets the older one.
+    fn push<T: serde::Serialize>(&mut self, body: &mut Vec<u8>, value: Option<&T>) {
+        std::mem::swap(&mut self.older, body);
+        std::mem::swap(&mut self.older, &mut self.body);
+        self.older_valid = value.is_none();
+        if let Some(value) = value {
+            self.valid = laid_out(value, &self.body, &mut self.layout);
+            predict::units(&self.layout, &mut self.units);
+        }
+    }
+}
+
+/// Encodes events for a log of this build's schema version, in seq order (module docs).
 #[derive(Debug, Default)]
 pub(crate) struct Compactor {
-    prev: [Prev; 2],
+    prev: [Prev; SLOTS],
     second: Option<u64>,
     body: Vec<u8>,
+    scratch: Vec<u64>,
 }
 
 impl Compactor {
@@ -80,6 +139,7 @@ impl Compactor {
     pub fn reset(&mut self) {
         for p in &mut self.prev {
             p.valid = false;
+            p.older_valid = false;
         }
     }
 
@@ -90,7 +150,7 @@ impl Compactor {
             self.reset();
             self.second = Some(second);
         }
-        let Some(k) = slot(env.event.channel()) else {
+        let Some(k) = Form::Predicted.slot(env.event.channel()) else {
             if !is_tick_fact(&env.event) {
                 self.reset();
             }
@@ -99,62 +159,32 @@ impl Compactor {
         };
         out.clear();
         out.push(WHOLE);
-        out.extend_from_slice(&env.seq.to_le_bytes());
-        out.extend_from_slice(&env.sim_time_ns.to_le_bytes());
-        encode_into(&env.event, &mut self.body);
+        encode_into(env, &mut self.body);
         let prev = &mut self.prev[k];
         if prev.valid && prev.body.len() == self.body.len() {
-            out[0] = DELTA;
-            write_delta(&prev.layout, &prev.body, &self.body, out);
-            std::mem::swap(&mut prev.body, &mut self.body);
+            out[0] = PREDICTED;
+            let older = prev.older().filter(|o| o.len() == self.body.len());
+            predict::write(
+                &prev.units,
+                &prev.body,
+                older,
+                &self.body,
+                &mut self.scratch,
+                out,
+            );
+            prev.push(&mut self.body, None::<&Envelope>);
         } else {
             out.extend_from_slice(&self.body);
-            std::mem::swap(&mut prev.body, &mut self.body);
-            prev.valid = laid_out(&env.event, &prev.body, &mut prev.layout);
+            prev.push(&mut self.body, Some(env));
         }
     }
 }
 
-/// Cuts `body`, the bincode bytes of `event`, along the event's layout into `layout`; false when
-/// the event has none (then the channel's next message is whole too).
-fn laid_out(event: &Event, body: &[u8], layout: &mut Vec<u32>) -> bool {
-    crate::layout::layout(event, layout).is_ok()
+/// Cuts `body`, the bincode bytes of `value`, along its layout into `layout`; false when it has
+/// none (then the channel's next message is whole too).
+fn laid_out<T: serde::Serialize>(value: &T, body: &[u8], layout: &mut Vec<u32>) -> bool {
+    crate::layout::layout(value, layout).is_ok()
         && layout.iter().map(|w| *w as usize).sum::<usize>() == body.len()
-}
-
-/// The mask and the differing primitives of `body` against `prev` (the same length; `layout`
-/// cuts both). The output is sized once and written by index: a push per primitive cost more
-/// than the comparison.
-fn write_delta(layout: &[u32], prev: &[u8], body: &[u8], out: &mut Vec<u8>) {
-    let mask_at = out.len();
-    let mut pos = mask_at + layout.len().div_ceil(8);
-    out.resize(pos + body.len(), 0);
-    let mut at = 0;
-    for (i, w) in layout.iter().enumerate() {
-        let w = *w as usize;
-        let (a, b) = (&body[at..at + w], &prev[at..at + w]);
-        if !same(a, b) {
-            out[mask_at + i / 8] |= 1 << (i % 8);
-            out[pos..pos + w].copy_from_slice(a);
-            pos += w;
-        }
-        at += w;
-    }
-    out.truncate(pos);
-}
-
-/// `a == b` for two pieces of one width: the common widths as one integer compare (a call to
-/// `memcmp` per 8-byte float cost more than the comparison itself).
-fn same(a: &[u8], b: &[u8]) -> bool {
-    fn word<const N: usize>(s: &[u8]) -> [u8; N] {
-        s.try_into().unwrap_or([0; N])
-    }
-    match a.len() {
-        8 => u64::from_ne_bytes(word(a)) == u64::from_ne_bytes(word(b)),
-        4 => u32::from_ne_bytes(word(a)) == u32::from_ne_bytes(word(b)),
-        1 => a[0] == b[0],
-        _ => a == b,
-    }
 }
 
 /// What a message decodes to. Returned per message and unpacked at once: boxing the event
@@ -163,40 +193,99 @@ fn same(a: &[u8], b: &[u8]) -> bool {
 #[derive(Debug)]
 pub enum Decoded {
     Event(Envelope),
-    /// A delta whose previous message was not read (the read began after it): only its seq is
-    /// known.
+    /// A compacted message whose previous message was not read (the read began after it): only
+    /// its MCAP sequence (its seq mod 2³²) is known.
     Unanchored {
-        seq: u64,
+        sequence: u32,
     },
 }
 
 /// Decodes a log's event messages in file order: schema versions 1 and 2 as plain bincode,
-/// version 3 as the module docs say. (The reader checks every message it decodes; this is the
-/// bare decoding, for benches and tests that read the MCAP records themselves.)
+/// versions 3 and 4 as the module docs say. (The reader checks every message it decodes; this
+/// is the bare decoding, for benches and tests that read the MCAP records themselves.)
 #[derive(Debug)]
 pub struct Decoder {
-    compact: bool,
-    prev: [Prev; 2],
+    form: Form,
+    prev: [Prev; SLOTS],
     body: Vec<u8>,
+    scratch: Vec<u64>,
 }
 
 impl Decoder {
     pub fn new(schema_version: u32) -> Decoder {
         Decoder {
-            compact: schema_version >= 3,
+            form: Form::of(schema_version),
             prev: Default::default(),
             body: Vec::new(),
+            scratch: Vec::new(),
         }
     }
 
-    /// Decodes one message of `channel`; the error says what is wrong with the bytes.
-    pub fn decode(&mut self, channel: Channel, data: &[u8]) -> Result<Decoded, String> {
-        let k = slot(channel).filter(|_| self.compact);
-        let Some(k) = k else {
+    /// Decodes one message of `channel` whose MCAP header's sequence is `sequence`; the error
+    /// says what is wrong with the bytes.
+    pub fn decode(
+        &mut self,
+        channel: Channel,
+        sequence: u32,
+        data: &[u8],
+    ) -> Result<Decoded, String> {
+        let Some(k) = self.form.slot(channel) else {
             return decode_payload::<Envelope>(data)
                 .map(Decoded::Event)
                 .map_err(|e| e.to_string());
         };
+        let Some((&tag, rest)) = data.split_first() else {
+            return Err("an empty message".into());
+        };
+        let expected = self.expected_tag();
+        match tag {
+            WHOLE | DELTA | PREDICTED if tag != WHOLE && tag != expected => Err(format!(
+                "compact tag {tag} in a log of schema form {:?} (its tag is {expected})",
+                self.form
+            )),
+            WHOLE | DELTA | PREDICTED if self.form == Form::Masked => self.masked(k, tag, data),
+            WHOLE | DELTA | PREDICTED => self.predicted(k, tag, sequence, rest),
+            _ => Err(format!(
+                "unknown compact tag {tag} (this build knows {WHOLE}, {DELTA} and {PREDICTED})"
+            )),
+        }
+    }
+
+    /// Version 4: `tag ‖ envelope` or `tag ‖ the envelope's residuals`.
+    fn predicted(
+        &mut self,
+        k: usize,
+        tag: u8,
+        sequence: u32,
+        rest: &[u8],
+    ) -> Result<Decoded, String> {
+        let prev = &mut self.prev[k];
+        if tag == WHOLE {
+            let env: Envelope = decode_payload(rest).map_err(|e| e.to_string())?;
+            self.body.clear();
+            self.body.extend_from_slice(rest);
+            prev.push(&mut self.body, Some(&env));
+            return Ok(Decoded::Event(env));
+        }
+        if !prev.valid {
+            return Ok(Decoded::Unanchored { sequence });
+        }
+        let older = prev.older().filter(|o| o.len() == prev.body.len());
+        predict::read(
+            &prev.units,
+            &prev.body,
+            older,
+            rest,
+            &mut self.scratch,
+            &mut self.body,
+        )?;
+        let env: Envelope = decode_payload(&self.body).map_err(|e| e.to_string())?;
+        prev.push(&mut self.body, None::<&Envelope>);
+        Ok(Decoded::Event(env))
+    }
+
+    /// Version 3: `tag ‖ seq ‖ sim_time_ns ‖ event or mask and pieces`.
+    fn masked(&mut self, k: usize, tag: u8, data: &[u8]) -> Result<Decoded, String> {
         if data.len() < HEAD {
             return Err(format!(
                 "a {}-byte message, shorter than its {HEAD}-byte head",
@@ -207,37 +296,39 @@ impl Decoder {
         let (seq, sim_time_ns) = (word(1), word(9));
         let rest = &data[HEAD..];
         let prev = &mut self.prev[k];
-        match data[0] {
-            WHOLE => {
-                let event: Event = decode_payload(rest).map_err(|e| e.to_string())?;
-                prev.body.clear();
-                prev.body.extend_from_slice(rest);
-                prev.valid = laid_out(&event, rest, &mut prev.layout);
-                Ok(Decoded::Event(Envelope {
-                    seq,
-                    sim_time_ns,
-                    event,
-                }))
-            }
-            DELTA if !prev.valid => Ok(Decoded::Unanchored { seq }),
-            DELTA => {
-                apply_delta(&prev.layout, &prev.body, rest, &mut self.body)?;
-                let event: Event = decode_payload(&self.body).map_err(|e| e.to_string())?;
-                std::mem::swap(&mut prev.body, &mut self.body);
-                Ok(Decoded::Event(Envelope {
-                    seq,
-                    sim_time_ns,
-                    event,
-                }))
-            }
-            t => Err(format!(
-                "unknown compact tag {t} (this build knows {WHOLE} and {DELTA})"
-            )),
+        let event: Event = if tag == WHOLE {
+            let event: Event = decode_payload(rest).map_err(|e| e.to_string())?;
+            self.body.clear();
+            self.body.extend_from_slice(rest);
+            prev.push(&mut self.body, Some(&event));
+            event
+        } else if !prev.valid {
+            return Ok(Decoded::Unanchored {
+                sequence: seq as u32,
+            });
+        } else {
+            apply_delta(&prev.layout, &prev.body, rest, &mut self.body)?;
+            let event = decode_payload(&self.body).map_err(|e| e.to_string())?;
+            prev.push(&mut self.body, None::<&Event>);
+            event
+        };
+        Ok(Decoded::Event(Envelope {
+            seq,
+            sim_time_ns,
+            event,
+        }))
+    }
+
+    fn expected_tag(&self) -> u8 {
+        if self.form == Form::Masked {
+            DELTA
+        } else {
+            PREDICTED
         }
     }
 }
 
-/// Rebuilds an event's bytes into `out` from the previous message's and a delta.
+/// Rebuilds a version-3 event's bytes into `out` from the previous message's and a delta.
 fn apply_delta(layout: &[u32], prev: &[u8], delta: &[u8], out: &mut Vec<u8>) -> Result<(), String> {
     let mask_len = layout.len().div_ceil(8);
     let (mask, mut fresh) = delta.split_at_checked(mask_len).ok_or_else(|| {
@@ -295,10 +386,10 @@ mod tests {
     fn every_event_decodes_bit_for_bit_and_the_tick_channels_shrink() {
         let events = Run::all(&model(), Shape::SMALL);
         let msgs = encoded(&events, u64::MAX);
-        let mut dec = Decoder::new(3);
-        let (mut deltas, mut compact, mut plain) = (0, 0, 0);
+        let mut dec = Decoder::new(lfd_core::SCHEMA_VERSION);
+        let (mut deltas, mut compact, mut plain) = (0, Vec::new(), Vec::new());
         for (env, (ch, bytes)) in events.iter().zip(&msgs) {
-            let Decoded::Event(got) = dec.decode(*ch, bytes).unwrap() else {
+            let Decoded::Event(got) = dec.decode(*ch, env.seq as u32, bytes).unwrap() else {
                 panic!("seq {}: unanchored in a read from seq 0", env.seq);
             };
             assert_eq!(
@@ -307,10 +398,10 @@ mod tests {
                 "seq {}",
                 env.seq
             );
-            if slot(*ch).is_some() {
-                deltas += usize::from(bytes[0] == DELTA);
-                compact += bytes.len();
-                plain += lfd_core::codec::encode(env).len();
+            if Form::Predicted.slot(*ch).is_some() {
+                deltas += usize::from(bytes[0] == PREDICTED);
+                compact.extend_from_slice(bytes);
+                plain.extend_from_slice(&lfd_core::codec::encode(env));
             }
         }
         assert!(
@@ -318,10 +409,15 @@ mod tests {
             "{deltas} deltas of {} events",
             events.len()
         );
-        assert!(
-            compact < plain,
-            "{compact} compact bytes against {plain} plain"
-        );
+        // The bodies are as long as the bincode; what shrinks is what the chunk's zstd makes
+        // of them.
+        let z = |b: &[u8]| {
+            zstd::bulk::compress(b, crate::writer::ZSTD_LEVEL)
+                .unwrap()
+                .len()
+        };
+        let (zc, zp) = (z(&compact), z(&plain));
+        assert!(zc < zp, "{zc} compressed compact bytes against {zp} plain");
     }
 
     /// A read that starts after a delta's previous message meets it unanchored; from the next
@@ -329,20 +425,27 @@ mod tests {
     #[test]
     fn a_read_from_a_reset_point_decodes_everything_after_it() {
         let events = Run::all(&model(), Shape::TINY);
-        let tick = |e: &Envelope| slot(e.event.channel()).is_some();
+        let tick = |e: &Envelope| Form::Predicted.slot(e.event.channel()).is_some();
         let mid = events.iter().rposition(&tick).unwrap() - 2;
         let msgs = encoded(&events, mid as u64);
-        let mut dec = Decoder::new(3);
+        let mut dec = Decoder::new(lfd_core::SCHEMA_VERSION);
         let start = (0..mid)
             .rev()
-            .find(|&i| tick(&events[i]) && msgs[i].1[0] == DELTA)
+            .find(|&i| tick(&events[i]) && msgs[i].1[0] == PREDICTED)
             .unwrap();
-        let first = dec.decode(msgs[start].0, &msgs[start].1).unwrap();
-        assert!(matches!(first, Decoded::Unanchored { seq } if seq == events[start].seq));
+        let first = dec
+            .decode(msgs[start].0, events[start].seq as u32, &msgs[start].1)
+            .unwrap();
+        assert!(
+            matches!(first, Decoded::Unanchored { sequence } if u64::from(sequence) == events[start].seq)
+        );
         for i in mid + 1..events.len() {
-            match dec.decode(msgs[i].0, &msgs[i].1).unwrap() {
+            match dec
+                .decode(msgs[i].0, events[i].seq as u32, &msgs[i].1)
+                .unwrap()
+            {
                 Decoded::Event(got) => assert_eq!(got, events[i]),
-                Decoded::Unanchored { seq } => panic!("seq {seq} after the reset"),
+                Decoded::Unanchored { sequence } => panic!("seq {sequence} after the reset"),
             }
         }
     }
@@ -359,12 +462,15 @@ mod tests {
         let mut buf = Vec::new();
         c.encode(&env(0, &cmd), &mut buf);
         assert_eq!(buf[0], WHOLE);
+        let whole = buf.len();
         c.encode(&env(1, &cmd), &mut buf);
-        assert_eq!(buf[0], DELTA);
-        // Nothing but seq differs: the head and the mask alone.
-        let mut l = Vec::new();
-        crate::layout::layout(&Event::SkillCommanded(cmd.clone()), &mut l).unwrap();
-        assert_eq!(buf.len(), HEAD + l.len().div_ceil(8), "{buf:?}");
+        assert_eq!(buf[0], PREDICTED);
+        assert!(buf.len() < whole / 4, "{} of {whole} bytes", buf.len());
+        // Nothing but seq differs, by the same step as before: every residual is zero, the
+        // widths are all 0, and only the single bytes (here all unchanged) follow them.
+        c.encode(&env(2, &cmd), &mut buf);
+        assert_eq!(buf[0], PREDICTED);
+        assert!(buf[1..].iter().all(|b| *b == 0), "{buf:?}");
         // An anchor appears: the bytes grow, the message is whole.
         cmd.anchor = Some(AnchorEstimate {
             object: 1,
@@ -372,7 +478,7 @@ mod tests {
             frames: 1,
             camera_frame: 0,
         });
-        c.encode(&env(2, &cmd), &mut buf);
+        c.encode(&env(3, &cmd), &mut buf);
         assert_eq!(buf[0], WHOLE);
     }
 
@@ -383,15 +489,16 @@ mod tests {
         let msgs = encoded(&events, u64::MAX);
         let i = msgs
             .iter()
-            .position(|(ch, b)| slot(*ch).is_some() && b[0] == DELTA)
+            .position(|(ch, b)| Form::Predicted.slot(*ch).is_some() && b[0] == PREDICTED)
             .unwrap();
-        for cut in [HEAD - 1, HEAD + 3, msgs[i].1.len() - 1] {
-            let mut dec = Decoder::new(3);
-            for (ch, b) in &msgs[..i] {
-                dec.decode(*ch, b).unwrap();
+        for cut in [0, 1, 5, msgs[i].1.len() - 1] {
+            let mut dec = Decoder::new(lfd_core::SCHEMA_VERSION);
+            for (j, (ch, b)) in msgs[..i].iter().enumerate() {
+                dec.decode(*ch, events[j].seq as u32, b).unwrap();
             }
             assert!(
-                dec.decode(msgs[i].0, &msgs[i].1[..cut]).is_err(),
+                dec.decode(msgs[i].0, events[i].seq as u32, &msgs[i].1[..cut])
+                    .is_err(),
                 "cut at {cut}"
             );
         }
@@ -400,11 +507,11 @@ mod tests {
         let mut bad_tag = msgs[i].1.clone();
         bad_tag[0] = 7;
         for bytes in [longer, bad_tag] {
-            let mut dec = Decoder::new(3);
-            for (ch, b) in &msgs[..i] {
-                dec.decode(*ch, b).unwrap();
+            let mut dec = Decoder::new(lfd_core::SCHEMA_VERSION);
+            for (j, (ch, b)) in msgs[..i].iter().enumerate() {
+                dec.decode(*ch, events[j].seq as u32, b).unwrap();
             }
-            assert!(dec.decode(msgs[i].0, &bytes).is_err());
+            assert!(dec.decode(msgs[i].0, events[i].seq as u32, &bytes).is_err());
         }
     }
 }

@@ -50,7 +50,8 @@ fn reader(bytes: &[u8]) -> LogReader {
     LogReader::from_bytes_named("run.mcap", bytes.to_vec()).expect("the summary is intact")
 }
 
-/// The error names the file, the chunk's offset, the CRC, and what still reads.
+/// The error names the file, the chunk's offset, the CRC (or, when the flip breaks the zstd
+/// frame before the CRC can be computed, the decompression), and what still reads.
 fn assert_refused<T>(what: &str, got: Result<T, LogError>) {
     let d = damaged();
     let Err(e) = got else {
@@ -58,11 +59,10 @@ fn assert_refused<T>(what: &str, got: Result<T, LogError>) {
     };
     assert_eq!(e.exit_code(), 2, "{what}: {e}");
     let s = e.to_string();
+    let at = format!("run.mcap: chunk at byte {}: ", d.chunk.offset);
     assert!(
-        s.starts_with(&format!(
-            "run.mcap: chunk at byte {}: Chunk CRC failed (expected ",
-            d.chunk.offset
-        )),
+        s.starts_with(&format!("{at}Chunk CRC failed (expected "))
+            || s.starts_with(&format!("{at}its zstd data does not decode")),
         "{what}: {s}"
     );
     assert!(

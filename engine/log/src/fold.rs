@@ -289,7 +289,7 @@ impl<'r> Pass<'r> {
         let name = self.reader.name();
         if self.state.is_none() {
             if Some(snapshot_head(name, &m)?.after_seq) == self.base {
-                self.state = Some(decode_snapshot(name, &m)?.state);
+                self.state = Some(decode_snapshot(self.reader, &m)?.state);
                 if self.target_seq().is_some()
                     && self.target_seq() == self.base
                     && self.last.is_some()
@@ -302,7 +302,7 @@ impl<'r> Pass<'r> {
         let (true, Some(st)) = (self.snapshots, self.state.as_ref()) else {
             return Ok(ControlFlow::Continue(()));
         };
-        let snap = decode_snapshot(name, &m)?;
+        let snap = decode_snapshot(self.reader, &m)?;
         let flow = on(Step::Snapshot(&snap, st)).unwrap_or_else(|e| {
             *failed = Some(e);
             ControlFlow::Break(())

@@ -9,9 +9,11 @@ pub mod error;
 pub mod fold;
 mod layout;
 pub mod meta;
+mod predict;
 pub mod reader;
 pub mod replay;
 pub mod resume;
+mod snapshot;
 pub mod sources;
 pub mod writer;
 
@@ -19,6 +21,8 @@ pub mod writer;
 mod crc_tests;
 #[cfg(test)]
 mod fold_tests;
+#[cfg(test)]
+mod roundtrip_tests;
 /// The synthetic run the log is tested with (lfd-log's unit tests; lfd-tests with the
 /// `testkit` feature). Not part of the log's API.
 #[cfg(any(test, feature = "testkit"))]

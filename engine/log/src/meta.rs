@@ -136,20 +136,12 @@ pub fn hex(bytes: &[u8]) -> String {
     s
 }
 
-/// The `/snapshot` payload: the full State after the event `after_seq`.
+/// A snapshot: the full State after the event `after_seq` (its encoding: [`crate::snapshot`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Snapshot {
     pub after_seq: u64,
     pub sim_time_ns: u64,
     pub state: State,
-}
-
-/// Encodes like [`Snapshot`] (bincode does not encode names) without cloning the State.
-#[derive(Serialize)]
-pub(crate) struct SnapshotRef<'a> {
-    pub after_seq: u64,
-    pub sim_time_ns: u64,
-    pub state: &'a State,
 }
 
 /// The first two fields of a [`Snapshot`], decoded without the State.

@@ -10,7 +10,7 @@ use lfd_core::{reduce, Channel, Envelope, Event, Marker, Model, State, SCHEMA_VE
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 
-use crate::meta::{SnapshotRef, TOC_METADATA};
+use crate::meta::TOC_METADATA;
 use crate::testkit::{self, Run, Shape};
 use crate::*;
 
@@ -198,15 +198,16 @@ fn write_options_and_layout_are_pinned() {
             op::CHUNK
         ]
     );
-    // Every chunk is uncompressed (schema version 3), indexed, and holds messages (no empty
-    // chunk).
+    // Every chunk is zstd-compressed (schema version 4), without message indexes (the
+    // readers read the chunk), and holds messages (no empty chunk).
     for c in &summary.chunk_indexes {
-        assert_eq!(c.compression, "");
+        assert_eq!(c.compression, "zstd");
         assert!(
-            !c.message_index_offsets.is_empty(),
-            "chunk at {} has no message index",
+            c.message_index_offsets.is_empty(),
+            "chunk at {} has message indexes",
             c.chunk_start_offset
         );
+        assert!(c.message_end_time >= c.message_start_time);
         assert!(c.uncompressed_size <= crate::writer::CHUNK_SIZE_BYTES + 64 * 1024);
     }
     let stats = summary.stats.as_ref().unwrap();
@@ -278,7 +279,8 @@ fn write_options_and_layout_are_pinned() {
         assert_eq!(m.log_time, m.publish_time);
         if m.channel.topic != "/snapshot" {
             let ch = Channel::from_topic(&m.channel.topic).unwrap();
-            let crate::compact::Decoded::Event(env) = dec.decode(ch, &m.data).unwrap() else {
+            let crate::compact::Decoded::Event(env) = dec.decode(ch, m.sequence, &m.data).unwrap()
+            else {
                 panic!("unanchored delta in a read from the start");
             };
             assert_eq!((m.sequence as u64, m.log_time), (env.seq, env.sim_time_ns));
@@ -375,16 +377,11 @@ fn snapshot_and_flush_policy() {
             .unwrap();
         assert_eq!(pruned, all[at..]);
     }
-    // The snapshot payload decodes as Snapshot and equals the encoding of SnapshotRef.
+    // The snapshot, its frames put back from the events, is the folded State.
     let s0 = f.toc.snapshots[3];
     let snap = r.read_snapshot(s0.after_seq).unwrap();
+    assert!(!snap.state.demo.frames.is_empty());
     assert_eq!(snap.state.to_bytes(), f.states[s0.after_seq as usize]);
-    let by_ref = lfd_core::codec::encode(&SnapshotRef {
-        after_seq: snap.after_seq,
-        sim_time_ns: snap.sim_time_ns,
-        state: &snap.state,
-    });
-    assert_eq!(by_ref, lfd_core::codec::encode(&snap));
 }
 
 fn check_replay(f: &Fixture, r: &LogReader, marker: Marker, target: u64) {

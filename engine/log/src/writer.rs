@@ -4,10 +4,10 @@
 //! and when to flush, decided from the events alone so a resumed run writes the same bytes).
 //! It never decides anything about the run itself and never reads a log.
 //!
-//! The bytes are a function of the events: chunks are stored uncompressed (schema version 3;
-//! the exports' LZ4 compressor runs single-threaded, `compression_threads(0)`: worker threads
-//! change the compressed bytes), the header's library string carries no version, all times are
-//! sim time, attachments have time 0.
+//! The bytes are a function of the events: chunks are compressed with zstd one by one on the
+//! writer thread (schema version 4; `compression_threads(0)`: worker threads would change the
+//! compressed bytes), the header's library string carries no version, all times are sim time,
+//! attachments have time 0.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
@@ -15,7 +15,7 @@ use std::fs::File;
 use std::io::{BufWriter, Cursor, Seek, Write};
 use std::path::Path;
 
-use lfd_core::codec::{encode_into, BINCODE_CONFIG_NAME};
+use lfd_core::codec::BINCODE_CONFIG_NAME;
 use lfd_core::scenario::{SourceFile, Sources};
 use lfd_core::types::NS_PER_S;
 use lfd_core::{Channel, Envelope, Event, State, SCHEMA_VERSION};
@@ -23,7 +23,7 @@ use mcap::records::{MessageHeader, Metadata};
 
 use crate::compact::Compactor;
 use crate::error::{LogError, Place};
-use crate::meta::{RunMeta, SnapshotRef, Toc, RUN_METADATA, TOC_METADATA};
+use crate::meta::{RunMeta, Toc, RUN_METADATA, TOC_METADATA};
 
 /// Target uncompressed size of a chunk.
 pub const CHUNK_SIZE_BYTES: u64 = 1024 * 1024;
@@ -34,28 +34,33 @@ pub const ENCODING: &str = "bincode";
 /// LZ4 level of [`write_options_lz4`], named so it cannot drift with the library (below 3 is
 /// LZ4's fast mode).
 pub const COMPRESSION_LEVEL: u32 = 1;
+/// zstd level of every log's chunks (zstd's own default), named so it cannot drift with the
+/// library.
+pub const ZSTD_LEVEL: i32 = 1;
 
 /// The source roles, in [`Sources::files`] order; `lfd.run` maps `source.<role>` to the path.
 pub(crate) const ROLES: [&str; 5] = ["scenario", "database", "robot", "skills", "demo_csv"];
 
-/// The MCAP write options of every log (DESIGN §4). Chunks are not compressed (issue 18): the
-/// compact encoding of the 1 kHz channels ([`crate::compact`]) already removes what repeats,
-/// and what is left, floats that change every tick, LZ4 shrank by 4–10% (snapshots, the tick
-/// channels) while it took more than half of the writer thread's instructions (0.90 G of the
-/// cucumber run's; 0.38 G without it; callgrind, BENCHMARKS.md), and the writer thread bounded
-/// the run. Version-2 logs (LZ4 chunks) and older zstd ones are still read.
+/// The MCAP write options of every log (DESIGN §4). Schema version 4 (issue 25): chunks are
+/// zstd-compressed, one at a time on the writer thread, and the 1 kHz channels are predicted
+/// ([`crate::compact`]), which is what makes them compress (version 3 stored them uncompressed:
+/// its mask of repeated pieces had already taken what LZ4 found, and LZ4 cost half the writer
+/// thread). No message indexes: every reader here, and the official ones, find a chunk's
+/// messages by reading the chunk, which holds them in time order; the indexes were 16 bytes a
+/// message outside the compressed chunks, 2.6 MiB of the default run's log.
 pub fn write_options() -> mcap::WriteOptions {
     mcap::WriteOptions::new()
         .profile("")
         .library(LIBRARY)
         .use_chunks(true)
         .chunk_size(Some(CHUNK_SIZE_BYTES))
-        .compression(None)
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(ZSTD_LEVEL as u32)
         .compression_threads(0)
         .disable_seeking(false)
         .emit_statistics(true)
         .emit_summary_offsets(true)
-        .emit_message_indexes(true)
+        .emit_message_indexes(false)
         .emit_chunk_indexes(true)
         .emit_attachment_indexes(true)
         .emit_metadata_indexes(true)
@@ -67,13 +72,14 @@ pub fn write_options() -> mcap::WriteOptions {
         .calculate_attachment_crcs(true)
 }
 
-/// [`write_options`] with LZ4 chunks: the exports (`export --foxglove`), which others' tools
-/// open and where the file's size matters more than the writer's time, and the comparison of
+/// [`write_options`] with LZ4 chunks and message indexes: the exports (`export --foxglove`),
+/// which others' tools open and may seek by message, and the comparison of
 /// `tools/bench/report.sh` (`examples/raw_write.rs`).
 pub fn write_options_lz4() -> mcap::WriteOptions {
     write_options()
         .compression(Some(mcap::Compression::Lz4))
         .compression_level(COMPRESSION_LEVEL)
+        .emit_message_indexes(true)
 }
 
 /// The schema record's data of a channel: the Rust type, the schema version, the encoding.
@@ -84,10 +90,16 @@ pub fn schema_text(channel: Channel) -> String {
         channel.schema_name(),
         channel.topic(),
         match channel {
-            Channel::ExecCommand | Channel::WorldStep => {
-                "; each message is a tag byte (0 whole, 1 delta), seq and sim_time_ns (u64 LE), \
-                 then the event's bincode bytes (0) or a mask of its primitives that differ from \
-                 the channel's previous message followed by their bytes (1): lfd_log::compact"
+            Channel::ExecCommand | Channel::WorldStep | Channel::SensorWrench => {
+                "; each message is a tag byte (0 whole, 2 predicted), seq and sim_time_ns (u64 \
+                 LE), then the event's bincode bytes (0) or their residuals against a linear \
+                 prediction from the channel's two previous messages, by byte plane (2): \
+                 lfd_log::compact"
+            }
+            Channel::Snapshot => {
+                "; a snapshot is after_seq and sim_time_ns (u64 LE), the count of demonstration \
+                 frames it holds (u32 LE), then the State with no demonstration frames: they are \
+                 the /demo/frame events of the same log"
             }
             _ => "",
         }
@@ -540,14 +552,7 @@ impl<W: Write + Seek + Send + 'static> LogWriter<W> {
         sim_time_ns: u64,
         state: &State,
     ) -> Result<(), LogError> {
-        encode_into(
-            &SnapshotRef {
-                after_seq,
-                sim_time_ns,
-                state,
-            },
-            &mut self.buf,
-        );
+        crate::snapshot::encode(after_seq, sim_time_ns, state, &mut self.buf);
         self.compactor.reset();
         self.write_message(Channel::Snapshot, after_seq, sim_time_ns)
     }

@@ -11,6 +11,7 @@ use mcap::records::MessageHeader;
 use crate::compact::{Decoded, Decoder};
 use crate::error::{LogError, Place};
 use crate::meta::{Snapshot, SnapshotHead, Toc};
+use crate::LogReader;
 
 /// The largest record (or uncompressed chunk) the reader accepts. A log's chunks are ~1 MiB
 /// plus at most one large message (a snapshot); the bound keeps a corrupt length from
@@ -154,6 +155,17 @@ pub(crate) fn decode_event(
     })
 }
 
+/// The seq whose low 32 bits are `sequence` (an MCAP header's) nearest to `from`: exact for a
+/// message within 2³¹ events of the read's start (an unanchored one is of the same sim time).
+fn nearest_seq(from: u64, sequence: u32) -> u64 {
+    let base = from & !u64::from(u32::MAX);
+    [base.wrapping_sub(1 << 32), base, base.wrapping_add(1 << 32)]
+        .map(|b| b | u64::from(sequence))
+        .into_iter()
+        .min_by_key(|s| s.abs_diff(from))
+        .unwrap_or(u64::from(sequence))
+}
+
 /// [`decode_event`], except that a compact delta of a seq below `from` whose previous message
 /// was not read is `None` (a read that starts at a snapshot's or a marker's time meets the
 /// events of that time before it; the reader skips them).
@@ -167,15 +179,18 @@ pub(crate) fn decode_event_from(
         topic: m.channel.topic().into(),
         log_time_ns: m.header.log_time,
     };
-    let env = match dec.decode(m.channel, m.data) {
+    let env = match dec.decode(m.channel, m.header.sequence, m.data) {
         Ok(Decoded::Event(env)) => env,
-        Ok(Decoded::Unanchored { seq }) if seq < from => return Ok(None),
-        Ok(Decoded::Unanchored { seq }) => {
+        Ok(Decoded::Unanchored { sequence }) if nearest_seq(from, sequence) < from => {
+            return Ok(None)
+        }
+        Ok(Decoded::Unanchored { sequence }) => {
+            let seq = nearest_seq(from, sequence);
             return Err(LogError::corrupt(
                 file,
                 Place::Seq(seq),
                 "a compact delta without the message it follows: the read began after it",
-            ))
+            ));
         }
         Err(e) => return Err(LogError::corrupt(file, place(), e)),
     };
@@ -224,21 +239,30 @@ pub(crate) fn snapshot_head(file: &str, m: &Msg<'_>) -> Result<SnapshotHead, Log
     Ok(head)
 }
 
-/// Decodes a whole snapshot message.
-pub(crate) fn decode_snapshot(file: &str, m: &Msg<'_>) -> Result<Snapshot, LogError> {
+/// Decodes a whole snapshot message of `reader`'s log, its demonstration frames put back from
+/// the events (version 4: [`crate::snapshot`]).
+pub(crate) fn decode_snapshot(reader: &LogReader, m: &Msg<'_>) -> Result<Snapshot, LogError> {
+    let file = reader.name();
     let head = snapshot_head(file, m)?;
-    let snap: Snapshot = decode_payload(m.data).map_err(|e| {
-        LogError::corrupt(file, Place::Seq(head.after_seq), format!("snapshot: {e}"))
-    })?;
+    let corrupt = |what: String| LogError::corrupt(file, Place::Seq(head.after_seq), what);
+    let (mut snap, frames) = crate::snapshot::decode(reader.run_meta().schema_version, m.data)
+        .map_err(|e| corrupt(format!("snapshot: {e}")))?;
     if snap.state.last_seq != Some(snap.after_seq) || snap.state.sim_time_ns != snap.sim_time_ns {
-        return Err(LogError::corrupt(
-            file,
-            Place::Seq(snap.after_seq),
-            format!(
-                "the snapshot after seq {} holds the state after seq {:?} at {} ns",
-                snap.after_seq, snap.state.last_seq, snap.state.sim_time_ns
-            ),
-        ));
+        return Err(corrupt(format!(
+            "the snapshot after seq {} holds the state after seq {:?} at {} ns",
+            snap.after_seq, snap.state.last_seq, snap.state.sim_time_ns
+        )));
+    }
+    if frames > 0 {
+        let all = reader.demo_frames()?;
+        let Some(have) = all.get(..frames as usize) else {
+            return Err(corrupt(format!(
+                "the snapshot holds {frames} demonstration frames but the log's /demo/frame \
+                 events give {}",
+                all.len()
+            )));
+        };
+        snap.state.demo.frames = have.to_vec();
     }
     Ok(snap)
 }

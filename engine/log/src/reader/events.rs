@@ -4,7 +4,8 @@
 
 use std::ops::ControlFlow;
 
-use lfd_core::{Channel, Envelope, Marker};
+use lfd_core::state::DemoFrame;
+use lfd_core::{Channel, Envelope, Event, Marker};
 
 use super::decode::{decode_event_from, decode_snapshot, guarded, snapshot_head, Continuity};
 use super::open::LogReader;
@@ -63,7 +64,7 @@ impl LogReader {
                 if m.channel == Channel::Snapshot
                     && snapshot_head(&self.name, &m)?.after_seq == after_seq
                 {
-                    found = Some(decode_snapshot(&self.name, &m)?);
+                    found = Some(decode_snapshot(self, &m)?);
                     return Ok(ControlFlow::Break(()));
                 }
                 Ok(ControlFlow::Continue(()))
@@ -77,6 +78,29 @@ impl LogReader {
             Place::Seq(after_seq),
             "the table of contents lists this snapshot but the log does not hold it",
         ))
+    }
+}
+
+impl LogReader {
+    /// The demonstration's frames as the log's `/demo/frame` events give them (read once, at
+    /// the first version-4 snapshot that needs them; a truncated log gives those it holds).
+    pub fn demo_frames(&self) -> Result<&[DemoFrame], LogError> {
+        if let Some(f) = self.demo_frames.get() {
+            return Ok(f);
+        }
+        let mut frames = Vec::new();
+        let mut announced = None;
+        for env in self.events_from(0)? {
+            match env?.event {
+                Event::DemoStarted(d) => announced = Some(d.frame_count as usize),
+                Event::DemoFramePerceived(f) => frames.push(DemoFrame::perceived(&f)),
+                _ => {}
+            }
+            if announced.is_some_and(|n| frames.len() >= n) {
+                break;
+            }
+        }
+        Ok(self.demo_frames.get_or_init(|| frames))
     }
 }
 

@@ -48,6 +48,8 @@ pub struct LogReader {
     pub(super) sources: Sources,
     pub(super) toc: Toc,
     pub(super) truncation: Option<Truncation>,
+    /// The demonstration's frames, read from the events once a snapshot needs them.
+    pub(super) demo_frames: std::sync::OnceLock<Vec<lfd_core::state::DemoFrame>>,
 }
 
 impl std::fmt::Debug for LogReader {
@@ -239,6 +241,7 @@ impl LogReader {
             sources: empty_sources(),
             toc: Toc::default(),
             truncation: None,
+            demo_frames: std::sync::OnceLock::new(),
         };
         reader.run_map = reader.read_metadata(&run_idx)?;
         reader.run = RunMeta::from_map(&reader.name, &reader.run_map)?;

@@ -349,6 +349,7 @@ impl<'n> Recovery<'n> {
             sources,
             toc: self.toc,
             truncation,
+            demo_frames: std::sync::OnceLock::new(),
         })
     }
 }
