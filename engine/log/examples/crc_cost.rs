@@ -1,7 +1,7 @@
 //! What checking every chunk's CRC costs a replay (issue 25): on one log, in memory, the
 //! median of alternating rounds of
-//! - **raw read**: the MCAP library's indexed reader over every chunk, messages only — no CRC,
-//!   no decoding, no fold (the floor of any replay);
+//! - **raw read**: the MCAP library's indexed reader over every chunk, messages only —
+//!   decompressed, but no CRC, no decoding, no fold (the floor of any replay);
 //! - **CRC**: the CRC32 of every chunk's uncompressed records, the work the reader added;
 //! - **replay**: `lfd_log::fold_all` — every chunk read and CRC-checked, every event decoded,
 //!   checked and folded with `reduce`.
@@ -37,13 +37,29 @@ fn raw_pass(bytes: &[u8], summary: &mcap::Summary) -> u64 {
     n
 }
 
-/// The CRC32 of every uncompressed chunk's data (the log's own chunks; a compressed log's
-/// CRC also needs the decompression, which the reader does once for the library too).
-fn crc_pass(bytes: &[u8], summary: &mcap::Summary) -> (u32, u64) {
+/// Every chunk's records, uncompressed (the bytes its CRC covers; decompressed once, outside
+/// the timing: the reader decompresses a chunk once for the CRC and the library together).
+fn plain_chunks(bytes: &[u8], summary: &mcap::Summary) -> Vec<Vec<u8>> {
+    summary
+        .chunk_indexes
+        .iter()
+        .map(|c| {
+            let at = c.compressed_data_offset().expect("offset") as usize;
+            let data = &bytes[at..at + c.compressed_size as usize];
+            match c.compression.as_str() {
+                "" => data.to_vec(),
+                "zstd" => zstd::bulk::decompress(data, c.uncompressed_size as usize)
+                    .expect("a zstd chunk"),
+                other => panic!("a chunk compressed with {other}"),
+            }
+        })
+        .collect()
+}
+
+/// The CRC32 of every chunk's uncompressed records.
+fn crc_pass(plain: &[Vec<u8>]) -> (u32, u64) {
     let (mut x, mut n) = (0u32, 0u64);
-    for c in &summary.chunk_indexes {
-        let at = c.compressed_data_offset().expect("offset") as usize;
-        let data = &bytes[at..at + c.compressed_size as usize];
+    for data in plain {
         x ^= crc32fast::hash(data);
         n += data.len() as u64;
     }
@@ -73,6 +89,7 @@ fn main() {
     let reader = lfd_log::LogReader::from_bytes(bytes.clone()).expect("open");
     let model = reader.compile_model().expect("model");
     let events = reader.toc().events;
+    let plain = plain_chunks(&bytes, &summary);
     let (mut raw, mut crc, mut replay) = (Vec::new(), Vec::new(), Vec::new());
     let mut crc_bytes = 0;
     for _ in 0..rounds {
@@ -80,7 +97,7 @@ fn main() {
             std::hint::black_box(raw_pass(&bytes, &summary));
         }));
         crc.push(timed(&mut || {
-            let (x, n) = crc_pass(&bytes, &summary);
+            let (x, n) = crc_pass(&plain);
             crc_bytes = n;
             std::hint::black_box(x);
         }));
@@ -90,7 +107,7 @@ fn main() {
     }
     let (raw, crc, replay) = (median(raw), median(crc), median(replay));
     println!(
-        "{path}: {events} events, {} chunks, {:.1} MiB of chunk data; median of {rounds} alternating rounds",
+        "{path}: {events} events, {} chunks, {:.1} MiB of chunk records (uncompressed); median of {rounds} alternating rounds",
         summary.chunk_indexes.len(),
         crc_bytes as f64 / 1048576.0
     );

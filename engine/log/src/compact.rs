@@ -36,7 +36,7 @@ use lfd_core::codec::encode_into;
 use lfd_core::types::NS_PER_S;
 use lfd_core::{Channel, Envelope, Event};
 
-use crate::predict::{self, Unit};
+use crate::predict::{self, Units};
 use crate::reader::decode_payload;
 
 /// The message holds the event's bincode bytes.
@@ -101,7 +101,7 @@ struct Prev {
     body: Vec<u8>,
     older: Vec<u8>,
     layout: Vec<u32>,
-    units: Vec<Unit>,
+    units: Units,
     valid: bool,
     older_valid: bool,
 }
@@ -208,7 +208,6 @@ pub struct Decoder {
     form: Form,
     prev: [Prev; SLOTS],
     body: Vec<u8>,
-    scratch: Vec<u64>,
 }
 
 impl Decoder {
@@ -217,7 +216,6 @@ impl Decoder {
             form: Form::of(schema_version),
             prev: Default::default(),
             body: Vec::new(),
-            scratch: Vec::new(),
         }
     }
 
@@ -271,14 +269,7 @@ impl Decoder {
             return Ok(Decoded::Unanchored { sequence });
         }
         let older = prev.older().filter(|o| o.len() == prev.body.len());
-        predict::read(
-            &prev.units,
-            &prev.body,
-            older,
-            rest,
-            &mut self.scratch,
-            &mut self.body,
-        )?;
+        predict::read(&prev.units, &prev.body, older, rest, &mut self.body)?;
         let env: Envelope = decode_payload(&self.body).map_err(|e| e.to_string())?;
         prev.push(&mut self.body, None::<&Envelope>);
         Ok(Decoded::Event(env))

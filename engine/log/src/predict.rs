@@ -21,41 +21,36 @@
 //! bincode; the prediction saves a fifth, and the widths save more than writing the residuals'
 //! bytes plane by plane.
 
-/// One unit of the prediction: a 64-bit word at a byte offset, or a single byte.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Unit {
-    at: u32,
-    wide: bool,
+/// How a body is cut for the prediction: the byte offsets of its 64-bit words and of its
+/// single bytes (together they cover every byte once).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub(crate) struct Units {
+    wide: Vec<u32>,
+    single: Vec<u32>,
 }
 
 /// The units of a body cut along `layout` (the widths of its pieces, summing to its length).
-pub(crate) fn units(layout: &[u32], out: &mut Vec<Unit>) {
-    out.clear();
+pub(crate) fn units(layout: &[u32], out: &mut Units) {
+    out.wide.clear();
+    out.single.clear();
     let mut at = 0u32;
     for &w in layout {
         if w % 8 == 0 {
-            out.extend((0..w / 8).map(|k| Unit {
-                at: at + 8 * k,
-                wide: true,
-            }));
+            out.wide.extend((0..w / 8).map(|k| at + 8 * k));
         } else {
-            out.extend((0..w).map(|k| Unit {
-                at: at + k,
-                wide: false,
-            }));
+            out.single.extend(at..at + w);
         }
         at += w;
     }
 }
 
-fn word(b: &[u8], at: u32) -> u64 {
-    let at = at as usize;
+fn word(b: &[u8], at: usize) -> u64 {
     let mut w = [0u8; 8];
     w.copy_from_slice(&b[at..at + 8]);
     u64::from_le_bytes(w)
 }
 
-fn predict(p1: &[u8], p2: Option<&[u8]>, at: u32) -> u64 {
+fn predict(p1: &[u8], p2: Option<&[u8]>, at: usize) -> u64 {
     let w1 = word(p1, at);
     match p2 {
         Some(p2) => w1.wrapping_mul(2).wrapping_sub(word(p2, at)),
@@ -80,7 +75,7 @@ fn width(r: u64) -> usize {
 /// Appends the predicted body of `body` to `out`. `p1` (and `p2`, when known) are the previous
 /// messages' bodies, of `body`'s length; `units` cuts all three. `scratch` holds the residuals.
 pub(crate) fn write(
-    units: &[Unit],
+    units: &Units,
     p1: &[u8],
     p2: Option<&[u8]>,
     body: &[u8],
@@ -88,9 +83,9 @@ pub(crate) fn write(
     out: &mut Vec<u8>,
 ) {
     scratch.clear();
-    scratch.extend(units.iter().filter(|u| u.wide).map(|u| {
-        let w = word(body, u.at);
-        zigzag(w.wrapping_sub(predict(p1, p2, u.at)))
+    scratch.extend(units.wide.iter().map(|&at| {
+        let at = at as usize;
+        zigzag(word(body, at).wrapping_sub(predict(p1, p2, at)))
     }));
     for pair in scratch.chunks(2) {
         let hi = pair.get(1).map_or(0, |r| width(*r));
@@ -101,59 +96,51 @@ pub(crate) fn write(
     }
     out.extend(
         units
+            .single
             .iter()
-            .filter(|u| !u.wide)
-            .map(|u| body[u.at as usize] ^ p1[u.at as usize]),
+            .map(|&at| body[at as usize] ^ p1[at as usize]),
     );
 }
 
 /// Rebuilds into `out` the body that [`write`] turned into `data`, from the same `p1`, `p2`
 /// and `units`; the error says what is wrong with the bytes.
 pub(crate) fn read(
-    units: &[Unit],
+    units: &Units,
     p1: &[u8],
     p2: Option<&[u8]>,
     data: &[u8],
-    scratch: &mut Vec<u64>,
     out: &mut Vec<u8>,
 ) -> Result<(), String> {
-    let wide = units.iter().filter(|u| u.wide).count();
+    let wide = units.wide.len();
     let (widths, mut rest) = data
         .split_at_checked(wide.div_ceil(2))
         .ok_or("a predicted body shorter than its widths")?;
-    scratch.clear();
-    for i in 0..wide {
+    out.clear();
+    out.extend_from_slice(p1);
+    for (i, &at) in units.wide.iter().enumerate() {
         let n = usize::from(widths[i / 2] >> (4 * (i % 2)) & 15);
-        let (bytes, more) = rest.split_at_checked(n).filter(|_| n <= 8).ok_or_else(|| {
-            format!(
+        if n > 8 || n > rest.len() {
+            return Err(format!(
                 "residual {i} of a predicted body: {n} bytes, {} left",
                 rest.len()
-            )
-        })?;
-        let mut w = [0u8; 8];
-        w[..n].copy_from_slice(bytes);
-        scratch.push(u64::from_le_bytes(w));
-        rest = more;
+            ));
+        }
+        let mut r = [0u8; 8];
+        r[..n].copy_from_slice(&rest[..n]);
+        rest = &rest[n..];
+        let at = at as usize;
+        let w = predict(p1, p2, at).wrapping_add(unzigzag(u64::from_le_bytes(r)));
+        out[at..at + 8].copy_from_slice(&w.to_le_bytes());
     }
-    if rest.len() != units.len() - wide {
+    if rest.len() != units.single.len() {
         return Err(format!(
             "a predicted body ends with {} single bytes where its layout has {}",
             rest.len(),
-            units.len() - wide
+            units.single.len()
         ));
     }
-    out.clear();
-    out.resize(p1.len(), 0);
-    let (mut residuals, mut singles) = (scratch.iter(), rest.iter());
-    for u in units {
-        let at = u.at as usize;
-        if u.wide {
-            let r = residuals.next().copied().unwrap_or(0);
-            let w = predict(p1, p2, u.at).wrapping_add(unzigzag(r));
-            out[at..at + 8].copy_from_slice(&w.to_le_bytes());
-        } else {
-            out[at] = p1[at] ^ singles.next().copied().unwrap_or(0);
-        }
+    for (&at, x) in units.single.iter().zip(rest) {
+        out[at as usize] ^= x;
     }
     Ok(())
 }
@@ -163,11 +150,11 @@ mod tests {
     use super::*;
 
     fn round_trip(layout: &[u32], p1: &[u8], p2: Option<&[u8]>, body: &[u8]) -> Vec<u8> {
-        let mut u = Vec::new();
+        let mut u = Units::default();
         units(layout, &mut u);
         let (mut s, mut enc, mut dec) = (Vec::new(), Vec::new(), Vec::new());
         write(&u, p1, p2, body, &mut s, &mut enc);
-        read(&u, p1, p2, &enc, &mut s, &mut dec).unwrap();
+        read(&u, p1, p2, &enc, &mut dec).unwrap();
         assert_eq!(dec, body);
         enc
     }
@@ -213,7 +200,7 @@ mod tests {
 
     #[test]
     fn a_cut_or_lengthened_body_is_an_error() {
-        let mut u = Vec::new();
+        let mut u = Units::default();
         units(&[8, 2], &mut u);
         let (p1, mut b) = ([7u8; 10], [7u8; 10]);
         b[0] = 200;
@@ -221,16 +208,13 @@ mod tests {
         let (mut s, mut enc, mut out) = (Vec::new(), Vec::new(), Vec::new());
         write(&u, &p1, None, &b, &mut s, &mut enc);
         for cut in 0..enc.len() {
-            assert!(
-                read(&u, &p1, None, &enc[..cut], &mut s, &mut out).is_err(),
-                "{cut}"
-            );
+            assert!(read(&u, &p1, None, &enc[..cut], &mut out).is_err(), "{cut}");
         }
         let mut longer = enc.clone();
         longer.push(0);
-        assert!(read(&u, &p1, None, &longer, &mut s, &mut out).is_err());
+        assert!(read(&u, &p1, None, &longer, &mut out).is_err());
         let mut wide = enc.clone();
         wide[0] = 9;
-        assert!(read(&u, &p1, None, &wide, &mut s, &mut out).is_err());
+        assert!(read(&u, &p1, None, &wide, &mut out).is_err());
     }
 }
