@@ -1,9 +1,10 @@
 //! Self-evaluation and learning (issue 5): the Q-learning arithmetic, the growing action set,
-//! the ε split, the stiffness clusters and the default scenario learning to peel the cucumber.
+//! the ε split, the stiffness clusters and the one-stroke protocol learning to peel the cucumber
+//! after a failed attempt.
 //! That the state folded from the written log equals the live state at every evaluation is
 //! `replay.rs` (every marker, `attempt N` included, replayed from the recorded log bytes).
 
-use lfd_core::event::{ActionAdded, ActionChoice, AttemptEvaluated, Event};
+use lfd_core::event::{ActionAdded, ActionChoice, AttemptEvaluated, Event, QUpdated};
 use lfd_core::scenario::{LearningSpec, Method};
 use lfd_core::state::QTable;
 use lfd_core::types::{FailureReason, Skill};
@@ -227,9 +228,12 @@ fn kmeans_separates_soft_from_hard_produce() {
     );
 }
 
+/// The one-stroke protocol learns: its first attempt, at the demonstrated 0.5 N, fails for too
+/// little force, and the learner adds a larger force that peels. (The default scenario's three
+/// strokes succeed in their first attempt, so it has no failure to learn from.)
 #[test]
-fn the_default_scenario_learns_to_peel_the_cucumber() {
-    let s = sim("cucumber.toml", 1);
+fn the_one_stroke_protocol_learns_to_peel_the_cucumber_after_a_failure() {
+    let s = sim("paper_one_stroke.toml", 1);
     assert_eq!(s.model.spec.learning.method, Method::Paper);
     let (events, state) = run_events(&s);
     let evals: Vec<&AttemptEvaluated> = events
@@ -239,7 +243,22 @@ fn the_default_scenario_learns_to_peel_the_cucumber() {
             _ => None,
         })
         .collect();
-    assert!(!evals.is_empty());
+    let updates: Vec<&QUpdated> = events
+        .iter()
+        .filter_map(|e| {
+            let Event::QUpdated(q) = &e.event else {
+                return None;
+            };
+            Some(q)
+        })
+        .collect();
+    // Self-evaluation: every evaluated attempt is followed by its Q update.
+    assert_eq!(updates.len(), evals.len());
+    let failed: Vec<&&AttemptEvaluated> = evals.iter().filter(|a| !a.goal_reached).collect();
+    assert!(
+        !failed.is_empty(),
+        "the run has a failure to learn from: {evals:#?}"
+    );
     for a in &evals {
         assert!(
             a.target_force_n > 0.0,
@@ -254,18 +273,47 @@ fn the_default_scenario_learns_to_peel_the_cucumber() {
         );
         assert!(a.stroke_ticks > 0 || a.reason == Some(FailureReason::TrajectoryFailed));
     }
+    for (i, a) in evals.iter().enumerate() {
+        if a.goal_reached {
+            continue;
+        }
+        // A failure is punished: a negative reward lowers its action's Q value ...
+        let q = updates[i];
+        assert_eq!(
+            (q.cluster, q.a),
+            (a.cluster, a.action),
+            "attempt {}",
+            a.attempt
+        );
+        assert!(a.reward < 0.0 && q.r < 0.0, "attempt {}: {a:?}", a.attempt);
+        assert!(q.q_new < q.q_old, "attempt {}: {q:?}", a.attempt);
+        // ... and the next attempt tries another action; after too little force, a larger one.
+        let next = evals
+            .get(i + 1)
+            .expect("a failure is not the run's last attempt");
+        assert_ne!(next.action, a.action, "attempt {}", next.attempt);
+        if a.reason == Some(FailureReason::TooLittleForce) {
+            assert!(
+                next.target_force_n > a.target_force_n,
+                "attempt {} after too little force at {} N: {} N",
+                next.attempt,
+                a.target_force_n,
+                next.target_force_n
+            );
+        }
+    }
+    assert_eq!(
+        failed[0].reason,
+        Some(FailureReason::TooLittleForce),
+        "the demonstrated 0.5 N is below the cucumber's engagement force"
+    );
     let last = evals.last().unwrap();
     assert!(
         last.goal_reached && last.goal_reached_true,
         "the last attempt peels: {last:?}"
     );
     assert!(last.peeled_fraction_gained >= 0.10);
-    // Self-evaluation: every failed attempt before it was followed by a Q update and a new choice.
-    let updates = events
-        .iter()
-        .filter(|e| matches!(e.event, Event::QUpdated(_)))
-        .count();
-    assert_eq!(updates, evals.len());
+    assert!(updates.last().unwrap().q_new > updates.last().unwrap().q_old);
     let finished = state.finished.as_ref().expect("the run finished");
     assert!(finished.success, "{}", finished.summary);
     let cucumber = s.model.object_by_name("cucumber").unwrap().id;

@@ -6,7 +6,8 @@
 //! under `target/tmp/` as a CI artifact, not as a golden.
 //!
 //! Where no Chromium is installed the test says so on the terminal (past the test harness's
-//! capture) and passes: a machine without a browser cannot run it, and CI always has one.
+//! capture) and passes: a machine without a browser cannot run it. Under CI
+//! (`LFD_REQUIRE_CHROMIUM=1`, which `.ci/run` exports) a missing Chromium fails it instead.
 //!
 //! Why the `chromium` command line and not a CDP client: `--dump-dom` gives the DOM after the
 //! page's scripts ran, which is all the check needs, with no extra crate or Python package.
@@ -29,6 +30,13 @@ const pre=document.createElement('pre');pre.id='lfd-check';\
 pre.textContent=JSON.stringify({figures:figs.length,drawn:drawn.length,\
 tables:document.querySelectorAll('table').length,rows:document.querySelectorAll('table tr').length,\
 errors:window.__lfdErrors});document.body.appendChild(pre);})();</script>";
+
+/// Set to `1` (as `.ci/run` does), a missing Chromium fails the test instead of skipping it.
+const REQUIRE_CHROMIUM: &str = "LFD_REQUIRE_CHROMIUM";
+
+fn chromium_required() -> bool {
+    std::env::var_os(REQUIRE_CHROMIUM).is_some_and(|v| v == "1")
+}
 
 fn chromium() -> Option<PathBuf> {
     let path = std::env::var_os("PATH")?;
@@ -69,6 +77,12 @@ fn browse(exe: &Path, profile: &Path, args: &[&str], url: &str) -> (String, Stri
 #[test]
 fn the_html_report_renders_in_headless_chromium() {
     let Some(exe) = chromium() else {
+        // CI installs Chromium and sets this: there a missing browser is a failure, not a skip.
+        assert!(
+            !chromium_required(),
+            "no chromium on PATH, and {REQUIRE_CHROMIUM}=1 says this machine must run the \
+             browser test (apt-get install chromium)"
+        );
         // Past the harness's capture, so a person running `cargo test` sees it.
         let _ = writeln!(
             std::io::stderr(),
