@@ -118,6 +118,30 @@ fn damage_scenario_fails_for_damage() {
     assert_eq!(r.damaged_true, Some(true));
     assert!(r.cells_damaged > 0);
     assert!(r.truth.ticks_above_damage > 0, "{:?}", r.truth);
+    // The stroke gouged inside its force ramp: the evaluation read no steady command, but the
+    // table shows the F/T of the whole stroke, close to the world's truth, and says why.
+    assert_eq!(r.stroke_ticks, 0);
+    assert!(r.stroke_ended_before_steady());
+    let (w, t) = (&r.whole_stroke, &r.truth.normal_force);
+    assert!(w.contact_commands > 100, "{w:?}");
+    assert!(
+        (w.normal_force.mean_n - t.mean_n).abs() < 0.1 * t.mean_n,
+        "sensed {w:?} vs true {t:?}"
+    );
+    let text = analyze::text::table(&a);
+    let row = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("1  cucumber"))
+        .unwrap_or_else(|| panic!("{text}"));
+    assert!(
+        row.contains(&format!("{:.3}*", w.normal_force.max_n)),
+        "{row}"
+    );
+    assert!(!row.contains("0.000  0.000  0.000"), "{row}");
+    assert!(
+        text.contains("* attempt 1: the stroke ended (damage) after"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -321,4 +345,48 @@ fn pick_place_puts_the_apple_in_the_bowl() {
     );
     let text = lfd_tools::analyze::text::table(&a);
     assert!(!text.contains("NaN"), "{text}");
+    // A bowl is an object, not a vegetable, and gains no peel.
+    assert!(text.contains("  #  object "), "{text}");
+    assert!(text.contains("\nobjects:\n"), "{text}");
+    assert!(!text.contains("vegetable"), "{text}");
+}
+
+/// What `simulate` and `replay` print at the end of a run, in correct words (issue 29): the
+/// plural of one attempt, a failed sequence not called done, a bowl called an object, and a
+/// KIT take that stopped after its inference said to have made no attempt, with no empty state.
+#[test]
+fn the_end_of_a_run_is_said_in_correct_words() {
+    let text = |name: &str| {
+        let s = lfd_tests::sim(name, 1);
+        let (_, state) = lfd_tests::run_events(&s);
+        lfd_tools::summary::full(&s.model, &state, None)
+    };
+    let result = |text: &str| {
+        text.lines()
+            .find(|l| l.starts_with("result: "))
+            .unwrap_or_else(|| panic!("no result line:\n{text}"))
+            .to_string()
+    };
+    let damage = text("failures/damage.toml");
+    assert_eq!(
+        result(&damage),
+        "result: no success — 0 of 1 vegetable reached `peeled` in 1 attempt; no vegetable is \
+         left to try"
+    );
+    let bowl = text("pick_place.toml");
+    assert_eq!(
+        result(&bowl),
+        "result: success — 1 of 1 object reached `filled` in 1 attempt; every object is done"
+    );
+    let stir = text("../tests/data/kit/Stir.toml");
+    let r = result(&stir);
+    assert!(
+        r.starts_with("result: no attempt — stopped after the inference"),
+        "{r}"
+    );
+    assert!(
+        !stir.contains("``"),
+        "an empty state label printed:\n{stir}"
+    );
+    assert!(stir.contains("end state none"), "{stir}");
 }

@@ -141,14 +141,7 @@ pub fn fields(model: &Model, event: &Event) -> String {
             "cluster {} Q(s {}, a {}) {:+.3} → {:+.3} (r {:+}, s' {}, α {}, γ {})",
             q.cluster, q.s, q.a, q.q_old, q.q_new, q.r, q.s_next, q.alpha, q.gamma
         ),
-        Event::RunFinished(f) => format!(
-            "{} after {} attempts, {} of {} vegetables — {}",
-            if f.success { "success" } else { "no success" },
-            f.attempts,
-            f.vegetables_succeeded,
-            f.vegetables,
-            f.summary
-        ),
+        Event::RunFinished(f) => summary::finished_line(model, f),
     }
 }
 

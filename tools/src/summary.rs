@@ -39,11 +39,85 @@ pub fn pik_line(model: &Model, p: &PikDetected) -> String {
     )
 }
 
+/// `s` for a count other than one.
+pub fn plural(n: u32) -> &'static str {
+    if n == 1 {
+        ""
+    } else {
+        "s"
+    }
+}
+
+/// What the run's attempts work on: `vegetable` when the task object is produce (it has a
+/// Young's modulus to cluster), `object` for a bowl, a cup or a pot.
+pub fn object_noun(model: &Model) -> &'static str {
+    if model
+        .object(model.task_object)
+        .class
+        .youngs_modulus_pa
+        .is_some()
+    {
+        "vegetable"
+    } else {
+        "object"
+    }
+}
+
+/// A state label in backquotes, or `what` when the perception gave none (a KIT take's objects
+/// have no state labels).
+pub fn state_text(state: &str, what: &str) -> String {
+    if state.is_empty() {
+        what.to_string()
+    } else {
+        format!("`{state}`")
+    }
+}
+
+/// The run's end in words, from the `RunFinished` fields: the verdict, how many of the
+/// sequence reached the goal in how many attempts, and why the run stopped. (The event's own
+/// summary string is kept in the log as it was written; this corrects its plurals, names a
+/// bowl or a cup an object, and does not call a sequence whose vegetables failed "done".)
+pub fn finished_line(model: &Model, f: &lfd_core::event::RunFinished) -> String {
+    let verdict = match (f.success, f.attempts) {
+        (true, _) => "success",
+        (false, 0) => "no attempt",
+        (false, _) => "no success",
+    };
+    let Some((counts, why)) = f
+        .summary
+        .split_once("; ")
+        .filter(|(counts, _)| counts.contains(" vegetables reached "))
+    else {
+        // A run that stopped before its attempts says why in its own words.
+        return format!("{verdict} — {}", f.summary);
+    };
+    // `{ok} of {n} vegetables reached …`: the sequence's length is only in the string.
+    let n = counts
+        .split_once(" of ")
+        .and_then(|(_, rest)| rest.split(' ').next())
+        .and_then(|n| n.parse::<u32>().ok())
+        .unwrap_or(f.vegetables);
+    let noun = object_noun(model);
+    let why = match why {
+        "every vegetable is done" if f.success => format!("every {noun} is done"),
+        "every vegetable is done" => format!("no {noun} is left to try"),
+        other => other.to_string(),
+    };
+    format!(
+        "{verdict} — {} of {n} {noun}{} reached `{}` in {} attempt{}; {why}",
+        f.vegetables_succeeded,
+        plural(n),
+        model.spec.task.goal_state,
+        f.attempts,
+        plural(f.attempts)
+    )
+}
+
 /// One line for a segment.
 pub fn segment_line(model: &Model, s: &SegmentClassified) -> String {
     let obj = s.object.map_or("-", |o| object_name(model, o));
     format!(
-        "segment {}  frames {}–{}  {:<18} object {:<10} ψ={} φ={} u(Ẋ)={} u(Ẏ)={}  end state `{}`",
+        "segment {}  frames {}–{}  {:<18} object {:<10} ψ={} φ={} u(Ẋ)={} u(Ẏ)={}  end state {}",
         s.index,
         s.frame_start,
         s.frame_end,
@@ -53,7 +127,7 @@ pub fn segment_line(model: &Model, s: &SegmentClassified) -> String {
         u8::from(s.phi),
         u8::from(s.u_x),
         u8::from(s.u_y),
-        s.end_state
+        state_text(&s.end_state, "none (no state label perceived)")
     )
 }
 
@@ -240,13 +314,7 @@ pub fn full(model: &Model, state: &State, pik: Option<&PikDetected>) -> String {
     crate::view::demo_objects(model, state, pik, &mut out);
     crate::view::robot_objects(model, state, &mut out);
     if let Some(f) = &state.finished {
-        let _ = writeln!(
-            out,
-            "result: {} after {} attempts — {}",
-            if f.success { "success" } else { "no success" },
-            f.attempts,
-            f.summary
-        );
+        let _ = writeln!(out, "result: {}", finished_line(model, f));
     }
     out
 }

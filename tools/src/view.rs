@@ -50,10 +50,10 @@ pub fn demo_objects(model: &Model, state: &State, pik: Option<&PikDetected>, out
     for o in &f.objects {
         let _ = writeln!(
             out,
-            "  {:<13} at {} m, seen `{}`",
+            "  {:<13} at {} m, seen {}",
             name(model, o.object),
             v3(&o.centroid_m),
-            o.state
+            crate::summary::state_text(&o.state, "(no state label)")
         );
     }
 }

@@ -6,13 +6,14 @@
 use std::collections::BTreeMap;
 
 use lfd_core::event::{ActionChoice, ObjectChange, SkillOutcome};
+use lfd_core::state::StrokeStats;
 use lfd_core::types::{Skill, NS_PER_S};
 use lfd_core::{Envelope, Event, Model, State};
 use lfd_log::{LogError, LogReader};
 
 use super::{
     ActionInfo, Analysis, AttemptRow, CameraView, DemoPik, DemoTrack, ForceStats, ForceTrace,
-    ProduceThresholds, QSnapshot, SkillRow, StrokeTruth, TracePoint, VegetableRow,
+    ProduceThresholds, QSnapshot, SensedStroke, SkillRow, StrokeTruth, TracePoint, VegetableRow,
 };
 
 /// Kinect v2 `JointType` index of `HandRight` (the hand the demonstration is perceived by).
@@ -61,6 +62,22 @@ struct Collector<'m> {
     spawned: BTreeMap<u16, (ProduceThresholds, [f64; 3])>,
     /// The first event whose force trace runs longer than [`max_trace_ns`] allows.
     too_long: Option<(u64, u64)>,
+    /// The running attempt's stroke commands, every one (the reducer folds the steady ones).
+    whole_stroke: StrokeStats,
+}
+
+fn sensed_stroke(st: &StrokeStats) -> SensedStroke {
+    SensedStroke {
+        commands: st.ticks,
+        contact_commands: st.contact_ticks,
+        normal_force: ForceStats {
+            mean_n: st.mean_normal_n(),
+            min_n: st.min_normal_n,
+            max_n: st.max_normal_n,
+            std_n: st.std_normal_n(),
+        },
+        engaged_fraction: st.engaged_fraction(),
+    }
 }
 
 /// The longest force trace a run of `model` can have, in ns: an attempt's force skills run
@@ -176,6 +193,7 @@ impl Collector<'_> {
                     damage_seen: None,
                     damaged_true: None,
                     goal_reached_true: None,
+                    whole_stroke: SensedStroke::default(),
                     truth: StrokeTruth::default(),
                     produce: spawned.map(|(t, _)| t),
                     cells_peeled: 0,
@@ -185,6 +203,7 @@ impl Collector<'_> {
                 });
                 self.current = Some(self.out.attempts.len() - 1);
                 self.contact_t0_ns = None;
+                self.whole_stroke = StrokeStats::default();
                 self.out.traces.push(ForceTrace {
                     attempt: a.attempt,
                     vegetable_index: a.vegetable_index,
@@ -213,7 +232,21 @@ impl Collector<'_> {
                     });
                 }
             }
-            Event::SkillCommanded(c) => self.sensed_n = c.measured_normal_force_n,
+            Event::SkillCommanded(c) => {
+                self.sensed_n = c.measured_normal_force_n;
+                if self.skill.is_some_and(is_stroke) {
+                    self.whole_stroke.add(
+                        c.measured_normal_force_n,
+                        c.sensed_contact,
+                        c.sliding,
+                        c.sensed_engaged,
+                    );
+                    let whole = sensed_stroke(&self.whole_stroke);
+                    if let Some(row) = self.row() {
+                        row.whole_stroke = whole;
+                    }
+                }
+            }
             Event::WorldStepped(w) => {
                 let (Some(skill), Some(t0)) = (self.skill, self.contact_t0_ns) else {
                     return;
@@ -528,6 +561,8 @@ pub fn collect(reader: &LogReader, model: &Model) -> Result<Analysis, LogError> 
             truncated: reader.truncated().map(|t| t.message.clone()),
             finished: false,
             policy: Vec::new(),
+            goal_state: model.spec.task.goal_state.clone(),
+            object_noun: crate::summary::object_noun(model).to_string(),
             state_labels: Vec::new(),
             actions: Vec::new(),
             attempts: Vec::new(),
@@ -543,6 +578,7 @@ pub fn collect(reader: &LogReader, model: &Model) -> Result<Analysis, LogError> 
         pending_q: None,
         spawned: BTreeMap::new(),
         too_long: None,
+        whole_stroke: StrokeStats::default(),
     };
     let state = lfd_log::fold_all(reader, model, |env, st| c.event(env, st))?;
     if let Some((seq, span_ns)) = c.too_long {

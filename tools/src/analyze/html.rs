@@ -5,7 +5,7 @@
 use std::fmt::Write as _;
 
 use super::plot::{self, Figure};
-use super::Analysis;
+use super::{text, Analysis};
 
 /// Escapes text for HTML element content and attribute values.
 pub fn escape(s: &str) -> String {
@@ -71,23 +71,26 @@ pub fn page_with(a: &Analysis, figures: &[Figure]) -> String {
     );
     let _ = writeln!(
         h,
-        "<table>\n<tr><th>#</th><th>vegetable</th><th>cluster</th><th>action</th><th>choice</th><th>target [N]</th><th>F mean [N]</th><th>F min [N]</th><th>F max [N]</th><th>true F max [N]</th><th>engaged</th><th>contact losses</th><th>peeled gain</th><th>outcome</th><th>reason</th><th>reward</th><th>Q before</th><th>Q after</th></tr>"
+        "<table>\n<tr><th>#</th><th>{}</th><th>cluster</th><th>action</th><th>choice</th><th>target [N]</th><th>F mean [N]</th><th>F min [N]</th><th>F max [N]</th><th>true F max [N]</th><th>engaged</th><th>contact losses</th><th>peeled gain</th><th>outcome</th><th>reason</th><th>reward</th><th>Q before</th><th>Q after</th></tr>",
+        a.object_noun
     );
     for r in &a.attempts {
+        let (f, engaged, whole) = text::shown_force(r);
+        let mark = if whole { "*" } else { "" };
         let _ = writeln!(
             h,
-            "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{:.2}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.3}</td><td>{:.0}%</td><td>{}</td><td>{}</td><td class=\"l {}\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            "<tr><td>{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td class=\"l\">{}</td><td>{:.2}</td><td>{:.3}{mark}</td><td>{:.3}{mark}</td><td>{:.3}{mark}</td><td>{:.3}</td><td>{:.0}%{mark}</td><td>{}</td><td>{}</td><td class=\"l {}\">{}</td><td class=\"l\">{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
             r.attempt,
             escape(&r.vegetable),
             r.cluster,
             r.action,
             escape(&r.choice),
             r.target_force_n,
-            r.normal_force.mean_n,
-            r.normal_force.min_n,
-            r.normal_force.max_n,
+            f.mean_n,
+            f.min_n,
+            f.max_n,
             r.truth.normal_force.max_n,
-            100.0 * r.engaged_fraction,
+            100.0 * engaged,
             r.contact_losses,
             r.peeled_fraction_gained
                 .map_or("-".to_string(), |p| format!("{:.1}%", 100.0 * p)),
@@ -100,7 +103,18 @@ pub fn page_with(a: &Analysis, figures: &[Figure]) -> String {
         );
     }
     let _ = writeln!(h, "</table>");
-    let _ = writeln!(h, "<h2>Vegetables</h2>\n<table>\n<tr><th>#</th><th>vegetable</th><th>class</th><th>cluster</th><th>attempts</th><th>attempts to first success</th><th>failures</th></tr>");
+    for r in &a.attempts {
+        for note in text::notes(a, r) {
+            let _ = writeln!(h, "<p>{}</p>", escape(&note));
+        }
+    }
+    let noun = &a.object_noun;
+    let heading = if noun == "vegetable" {
+        "Vegetables"
+    } else {
+        "Objects"
+    };
+    let _ = writeln!(h, "<h2>{heading}</h2>\n<table>\n<tr><th>#</th><th>{noun}</th><th>class</th><th>cluster</th><th>attempts</th><th>attempts to first success</th><th>failures</th></tr>");
     for v in &a.vegetables {
         let fails: Vec<String> = v
             .failures_by_reason

@@ -45,6 +45,10 @@ pub struct Analysis {
     pub finished: bool,
     /// The inferred policy, one entry per step: `skill(object)`, `*` for an inserted transition.
     pub policy: Vec<String>,
+    /// The task's goal state (`peeled`, `filled`, …): what the camera must see.
+    pub goal_state: String,
+    /// What the attempts work on: `vegetable` when the task object is produce, else `object`.
+    pub object_noun: String,
     /// The Q-learning state labels (rows of every table).
     pub state_labels: Vec<String>,
     /// Every action added, in log order.
@@ -95,6 +99,30 @@ pub struct StrokeTruth {
     pub normal_force: ForceStats,
     /// Ticks whose true normal force exceeded the individual's damage force.
     pub ticks_above_damage: u32,
+}
+
+/// The F/T-sensed statistics of every command of an attempt's stroke skill.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct SensedStroke {
+    /// Commands of the stroke skill.
+    pub commands: u32,
+    /// Of them, in sensed contact.
+    pub contact_commands: u32,
+    /// Sensed normal force over the contact commands (0 without contact).
+    pub normal_force: ForceStats,
+    /// Fraction of the sliding contact commands with the blade (sensed) engaged.
+    pub engaged_fraction: f64,
+}
+
+impl AttemptRow {
+    /// The evaluation read no steady stroke command, but the stroke touched the vegetable (in
+    /// the world and as the F/T sensed it): its table columns show
+    /// [`AttemptRow::whole_stroke`] instead.
+    pub fn stroke_ended_before_steady(&self) -> bool {
+        self.stroke_ticks == 0
+            && self.whole_stroke.contact_commands > 0
+            && self.truth.contact_ticks > 0
+    }
 }
 
 /// The thresholds the world drew for a produce individual (`ObjectChanged::Spawned`).
@@ -180,6 +208,10 @@ pub struct AttemptRow {
     pub damage_seen: Option<bool>,
     pub damaged_true: Option<bool>,
     pub goal_reached_true: Option<bool>,
+    /// The F/T-sensed normal force over every command of the stroke skill (its force ramp
+    /// included), whatever ended it: a stroke that gouged or lost contact before its steady
+    /// phase has no steady statistics above, but it did touch the vegetable.
+    pub whole_stroke: SensedStroke,
     /// The world's truth of the stroke.
     pub truth: StrokeTruth,
     /// The individual's thresholds (None when no individual was spawned).

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::{Analysis, AttemptRow, ForceTrace};
+use super::{Analysis, AttemptRow, ForceStats, ForceTrace};
 
 fn opt_f(v: Option<f64>, prec: usize) -> String {
     v.map_or("-".to_string(), |x| format!("{x:.prec$}"))
@@ -53,7 +53,7 @@ pub fn table(a: &Analysis) -> String {
         out,
         "  {:>3}  {:<10} {:>2} {:>3} {:>7}  {:>6} {:>6} {:>6}  {:>7} {:>6} {:>7}  {:<10} {:<17} {:>6}  Q before → after",
         "#",
-        "vegetable",
+        a.object_noun,
         "cl",
         "act",
         "target",
@@ -67,21 +67,25 @@ pub fn table(a: &Analysis) -> String {
         "reason",
         "reward",
     );
+    let peels = a.goal_state == PEELED;
     for r in &a.attempts {
+        let (f, engaged, whole) = shown_force(r);
+        let mark = if whole { "*" } else { " " };
         let _ = writeln!(
             out,
-            "  {:>3}  {:<10} {:>2} {:>3} {:>7}  {:>6.3} {:>6.3} {:>6.3}  {:>7} {:>6} {:>7}  {:<10} {:<17} {:>6}  {}",
+            "  {:>3}  {:<10} {:>2} {:>3} {:>7}  {:>6.3} {:>6.3} {:>6.3}{mark} {:>7} {:>6} {:>7}  {:<10} {:<17} {:>6}  {}",
             r.attempt,
             r.vegetable,
             r.cluster,
             r.action,
             target_text(r),
-            r.normal_force.mean_n,
-            r.normal_force.min_n,
-            r.normal_force.max_n,
-            pct(r.engaged_fraction),
+            f.mean_n,
+            f.min_n,
+            f.max_n,
+            pct(engaged),
             r.contact_losses,
             r.peeled_fraction_gained
+                .filter(|_| peels)
                 .map_or("-".to_string(), |p| format!("{:.1}%", 100.0 * p)),
             r.outcome,
             r.reason.as_deref().unwrap_or("-"),
@@ -89,8 +93,13 @@ pub fn table(a: &Analysis) -> String {
             q_text(r)
         );
     }
+    for r in &a.attempts {
+        for note in notes(a, r) {
+            let _ = writeln!(out, "  {note}");
+        }
+    }
     camera_vs_truth(&mut out, a);
-    let _ = writeln!(out, "vegetables:");
+    let _ = writeln!(out, "{}s:", a.object_noun);
     for v in &a.vegetables {
         let first = match (v.attempts_to_first_success, v.first_success_attempt) {
             (Some(k), Some(n)) => format!(
@@ -147,6 +156,93 @@ pub fn table(a: &Analysis) -> String {
     out
 }
 
+/// The F/T statistics and engaged fraction the table shows for an attempt, and whether they are
+/// the whole stroke's (a stroke that ended before its steady phase, marked `*`) rather than the
+/// steady phase's the evaluation read.
+pub fn shown_force(r: &AttemptRow) -> (ForceStats, f64, bool) {
+    if r.stroke_ended_before_steady() {
+        let w = &r.whole_stroke;
+        (w.normal_force, w.engaged_fraction, true)
+    } else {
+        (r.normal_force, r.engaged_fraction, false)
+    }
+}
+
+/// `normal force mean … N (min …, max …)`.
+fn force_text(f: &ForceStats) -> String {
+    format!(
+        "normal force mean {:.3} N (min {:.3}, max {:.3})",
+        f.mean_n, f.min_n, f.max_n
+    )
+}
+
+/// The goal state of a peeling task (its goal is a peeled gain, not a seen label).
+pub const PEELED: &str = "peeled";
+
+/// What a row of the table cannot say in its columns: a stroke that ended before its steady
+/// phase (its F/T columns are over the whole stroke, marked `*`), and a success whose F/T did
+/// not read the blade engaged on most of the stroke (why that is no contradiction).
+pub fn notes(a: &Analysis, r: &AttemptRow) -> Vec<String> {
+    let mut out = Vec::new();
+    let t = &r.truth;
+    if r.stroke_ended_before_steady() {
+        let w = &r.whole_stroke;
+        let ended = r
+            .skills
+            .iter()
+            .rev()
+            .find(|s| s.skill == "move_with_contact" || s.skill == "scoop")
+            .map_or("ended".to_string(), |s| format!("ended ({})", s.outcome));
+        out.push(format!(
+            "* attempt {}: the stroke {ended} after {} commands, inside its force ramp and before \
+             the steady phase the evaluation reads; its F/T columns are over the stroke's {} \
+             commands in sensed contact (the world's truth: mean {:.3} N, max {:.3} N over {} \
+             contact ticks)",
+            r.attempt,
+            w.commands,
+            w.contact_commands,
+            t.normal_force.mean_n,
+            t.normal_force.max_n,
+            t.contact_ticks
+        ));
+    }
+    if r.outcome == "success" && a.goal_state == PEELED && r.engaged_fraction < ENGAGED_ENOUGH {
+        let world = if t.contact_ticks == 0 {
+            String::new()
+        } else {
+            let frac = t.engaged_ticks as f64 / t.contact_ticks as f64;
+            let engage = r.produce.map_or(String::new(), |p| {
+                format!(" (it engages at {:.2} N)", p.engage_force_n)
+            });
+            let verdict = if frac >= r.engaged_fraction + 0.3 {
+                "the F/T read less cutting than the world did"
+            } else {
+                "the blade bit where the force swung above its engagement force, and that peeled enough"
+            };
+            format!(
+                "; the world had the blade engaged on {} of the stroke's contact ticks{engage}: {verdict}",
+                pct(frac)
+            )
+        };
+        out.push(format!(
+            "attempt {} succeeded with {} engaged: success is the camera's verdict (a peeled gain \
+             of {} against the {:.0}% goal); `engaged` is the wrist F/T's reading of the blade \
+             cutting (the tangential force above the blade's friction by half the class's cutting \
+             resistance), which only names a failure (`too_little_force`, under {:.0}%){world}",
+            r.attempt,
+            pct(r.engaged_fraction),
+            r.peeled_fraction_gained
+                .map_or("-".to_string(), |p| format!("{:.1}%", 100.0 * p)),
+            100.0 * lfd_sim::world::sensors::PEELED_STATE_FRACTION,
+            100.0 * ENGAGED_ENOUGH
+        ));
+    }
+    out
+}
+
+/// The engaged fraction under which a stroke that missed its goal is `too_little_force`.
+const ENGAGED_ENOUGH: f64 = 0.95;
+
 /// Mean true normal force per `bin_s` bin over a trace's ticks (0 for an empty bin).
 pub fn binned(tr: &ForceTrace, bin_s: f64) -> Vec<f64> {
     let Some(last) = tr.points.last() else {
@@ -183,10 +279,11 @@ pub fn attempt(a: &Analysis, r: &AttemptRow) -> String {
     let mut out = header(a);
     let _ = writeln!(
         out,
-        "attempt {}: {} ({}, vegetable {} of the sequence, its attempt {}), cluster {}, action {} ({}), target force {}",
+        "attempt {}: {} ({}, {} {} of the sequence, its attempt {}), cluster {}, action {} ({}), target force {}",
         r.attempt,
         r.vegetable,
         r.class,
+        a.object_noun,
         r.vegetable_index + 1,
         r.vegetable_attempt,
         r.cluster,
@@ -234,25 +331,30 @@ pub fn attempt(a: &Analysis, r: &AttemptRow) -> String {
     let _ = writeln!(out, "force (the stroke):");
     let _ = writeln!(
         out,
-        "  F/T sensed (what the evaluation read): {} commands, {} in contact, normal force mean {:.3} N (min {:.3}, max {:.3}, σ {:.3}), blade engaged {} of the sliding contact ticks, {} contact losses",
+        "  F/T sensed (what the evaluation read): {} commands, {} in contact, {}, σ {:.3} N, blade engaged {} of the sliding contact ticks, {} contact losses",
         r.stroke_ticks,
         pct(r.contact_fraction),
-        r.normal_force.mean_n,
-        r.normal_force.min_n,
-        r.normal_force.max_n,
+        force_text(&r.normal_force),
         r.normal_force.std_n,
         pct(r.engaged_fraction),
         r.contact_losses
     );
+    let w = &r.whole_stroke;
+    let _ = writeln!(
+        out,
+        "  F/T sensed over the whole stroke (its force ramp included, whatever ended it): {} commands, {} in sensed contact, {}, blade engaged {} of the sliding contact commands",
+        w.commands,
+        w.contact_commands,
+        force_text(&w.normal_force),
+        pct(w.engaged_fraction)
+    );
     let t = &r.truth;
     let _ = writeln!(
         out,
-        "  world truth: {} ticks, {} in contact, normal force mean {:.3} N (min {:.3}, max {:.3}), blade engaged {} of the contact ticks",
+        "  world truth: {} ticks, {} in contact, {}, blade engaged {} of the contact ticks",
         t.ticks,
         t.contact_ticks,
-        t.normal_force.mean_n,
-        t.normal_force.min_n,
-        t.normal_force.max_n,
+        force_text(&t.normal_force),
         if t.contact_ticks == 0 {
             "0%".to_string()
         } else {
@@ -265,6 +367,9 @@ pub fn attempt(a: &Analysis, r: &AttemptRow) -> String {
             "  the individual's thresholds: blade engages at {:.3} N (releases below {:.3} N), gouges above {:.3} N; {} stroke ticks above the damage force",
             p.engage_force_n, p.release_force_n, p.damage_force_n, t.ticks_above_damage
         );
+    }
+    for note in notes(a, r) {
+        let _ = writeln!(out, "  {note}");
     }
     if let Some(tr) = a.trace(r.attempt).filter(|tr| !tr.points.is_empty()) {
         let bins: Vec<String> = binned(tr, TRACE_BIN_S)
