@@ -241,9 +241,13 @@ fn plots_are_images_with_every_series() {
     let files = plot::write_plots(&a, &dir).unwrap();
     let names = ["force_vegetable_1", "actions", "q_values", "peeled", "demo"];
     assert_eq!(files.len(), 2 * names.len(), "{files:?}");
-    for n in names {
+    let figures = plot::figures(&a).unwrap();
+    let drawn: Vec<&str> = figures.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(drawn, names);
+    for (n, f) in names.iter().zip(&figures) {
         let png = dir.join(format!("{n}.png"));
-        assert_eq!(png_size(&png), plot::SIZE, "{n}");
+        assert_eq!(png_size(&png), f.size, "{n}");
+        assert_eq!(f.size.0, plot::WIDTH, "{n}");
         let svg = std::fs::read_to_string(dir.join(format!("{n}.svg"))).unwrap();
         assert!(svg.starts_with("<svg") || svg.contains("<svg"), "{n}");
     }
@@ -349,6 +353,14 @@ fn pick_place_puts_the_apple_in_the_bowl() {
     assert!(text.contains("  #  object "), "{text}");
     assert!(text.contains("\nobjects:\n"), "{text}");
     assert!(!text.contains("vegetable"), "{text}");
+    // Its figures, chosen by the task: no stroke touched anything and nothing was learned, so
+    // no force, trajectory or Q figure; the goal figure names the task's own goal state.
+    let figures = plot::figures(&a).unwrap();
+    let names: Vec<&str> = figures.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["goal", "demo"]);
+    let goal = &figures[0].svg;
+    assert!(goal.contains("goal `filled`"), "the goal line");
+    assert!(!goal.contains("peeled"), "a bowl's goal is not a peel");
 }
 
 /// What `simulate` and `replay` print at the end of a run, in correct words (issue 29): the
