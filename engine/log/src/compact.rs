@@ -127,7 +127,7 @@ impl Prev {
 
 /// Encodes events for a log of this build's schema version, in seq order (module docs).
 #[derive(Debug, Default)]
-pub(crate) struct Compactor {
+pub struct Compactor {
     prev: [Prev; SLOTS],
     second: Option<u64>,
     body: Vec<u8>,

@@ -17,9 +17,7 @@
 //! body cut or lengthened by any byte is an error. Nothing here names a field.
 //!
 //! Measured on the default run's log (`engine/log/examples/tick_encodings.rs`, BENCHMARKS.md):
-//! with zstd chunks, version 3's mask of changed pieces saves almost nothing over plain
-//! bincode; the prediction saves a fifth, and the widths save more than writing the residuals'
-//! bytes plane by plane.
+//! in zstd chunks the event messages take 29% fewer bytes predicted than as plain bincode.
 
 /// How a body is cut for the prediction: the byte offsets of its 64-bit words and of its
 /// single bytes (together they cover every byte once).
