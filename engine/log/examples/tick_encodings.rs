@@ -25,9 +25,7 @@ fn main() {
         let (mut chunk, mut payload, mut zipped) = (Vec::new(), 0usize, 0usize);
         let mut close = |chunk: &mut Vec<u8>| {
             if !chunk.is_empty() {
-                zipped += zstd::bulk::compress(chunk, ZSTD_LEVEL)
-                    .expect("zstd")
-                    .len();
+                zipped += zstd::bulk::compress(chunk, ZSTD_LEVEL).expect("zstd").len();
                 chunk.clear();
             }
         };
@@ -54,7 +52,9 @@ fn main() {
         close(&mut chunk);
         results.push((compact, payload, zipped));
     }
-    println!("{path}: the event messages, chunked as the writer chunks them, zstd level {ZSTD_LEVEL}");
+    println!(
+        "{path}: the event messages, chunked as the writer chunks them, zstd level {ZSTD_LEVEL}"
+    );
     println!("| encoding | payload MiB | zstd chunks MiB |");
     println!("|---|---:|---:|");
     for (compact, payload, zipped) in results {
