@@ -331,20 +331,45 @@ fn crafted_logs_of_the_allocation_bounds() {
 }
 
 /// `chunk_crc`'s property on its kept inputs: bit flips (5 bytes each: a u32 LE offset modulo
-/// the file's length, an XOR mask) of the version-3 golden log never change what a read or a
-/// fold that succeeds returns (issue 25: a flip inside a float used to replay silently).
+/// the file's length, an XOR mask) of the version-3 and version-4 golden logs (uncompressed
+/// chunks; zstd chunks, predicted messages, snapshots whose frames come from the events) never
+/// change what a read, a snapshot read or a fold that succeeds returns (issue 25: a flip inside
+/// a float used to replay silently).
 #[test]
 fn every_kept_chunk_flip_is_refused_or_harmless() {
-    let log = std::fs::read(lfd_tests::repo_root().join("golden/logs/v3-cucumber_short.mcap"))
-        .expect("the golden log");
-    let ok = LogReader::from_bytes(log.clone()).expect("the golden log opens");
+    for version in [3, 4] {
+        let path = format!("golden/logs/v{version}-cucumber_short.mcap");
+        let log = std::fs::read(lfd_tests::repo_root().join(&path)).expect("the golden log");
+        let refused = flips_refused_or_harmless(&path, &log);
+        assert!(
+            refused >= 3,
+            "{path}: only {refused} kept flips were refused"
+        );
+    }
+}
+
+/// The kept flips of `chunk_crc` applied to `log`: how many were refused (every other one gave
+/// the intact log's events, snapshots and State).
+fn flips_refused_or_harmless(path: &str, log: &[u8]) -> usize {
+    let ok = LogReader::from_bytes(log.to_vec()).expect("the golden log opens");
     let model = ok.compile_model().expect("its model");
     let events: Vec<_> = ok.events_from(0).unwrap().map(Result::unwrap).collect();
     let state = fold_all(&ok, &model, |_, _| {}).unwrap().to_bytes();
+    let snapshots: Vec<_> = ok
+        .snapshots()
+        .iter()
+        .map(|s| {
+            (
+                s.after_seq,
+                ok.read_snapshot(s.after_seq).unwrap().state.to_bytes(),
+            )
+        })
+        .collect();
+    assert!(!snapshots.is_empty(), "{path}: no snapshot");
     let mut refused = 0;
     for p in inputs("chunk_crc") {
-        let name = name_of(&p);
-        let mut bytes = log.clone();
+        let name = format!("{path} + {}", name_of(&p));
+        let mut bytes = log.to_vec();
         for flip in std::fs::read(&p).expect("read the input").chunks_exact(5) {
             let at = u32::from_le_bytes([flip[0], flip[1], flip[2], flip[3]]) as usize;
             bytes[at % log.len()] ^= flip[4];
@@ -361,6 +386,14 @@ fn every_kept_chunk_flip_is_refused_or_harmless() {
             Ok(got) => assert!(got == events, "{name}: read without an error, other events"),
             Err(_) => refused += 1,
         }
+        for (after, want) in &snapshots {
+            if let Ok(s) = no_panic(&name, || r.read_snapshot(*after)) {
+                assert!(
+                    s.state.to_bytes() == *want,
+                    "{name}: the snapshot after seq {after} read without an error, another State"
+                );
+            }
+        }
         if let Ok(s) = no_panic(&name, || fold_all(&r, &model, |_, _| {})) {
             assert!(
                 s.to_bytes() == state,
@@ -368,5 +401,5 @@ fn every_kept_chunk_flip_is_refused_or_harmless() {
             );
         }
     }
-    assert!(refused >= 3, "only {refused} kept flips were refused");
+    refused
 }
