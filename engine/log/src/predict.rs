@@ -100,6 +100,23 @@ pub(crate) fn write(
     );
 }
 
+/// The little-endian number in the first `n` (≤ 8, ≤ `bytes.len()`) bytes of `bytes`: one
+/// 8-byte load and a mask where 8 bytes are there (a copy of `n` bytes is a call to memmove,
+/// which was a tenth of a replay's time).
+fn low_bytes(bytes: &[u8], n: usize) -> u64 {
+    if let Some(eight) = bytes.first_chunk::<8>() {
+        let mask = if n == 8 {
+            u64::MAX
+        } else {
+            (1u64 << (8 * n)) - 1
+        };
+        return u64::from_le_bytes(*eight) & mask;
+    }
+    let mut r = [0u8; 8];
+    r[..n].copy_from_slice(&bytes[..n]);
+    u64::from_le_bytes(r)
+}
+
 /// Rebuilds into `out` the body that [`write`] turned into `data`, from the same `p1`, `p2`
 /// and `units`; the error says what is wrong with the bytes.
 pub(crate) fn read(
@@ -123,11 +140,10 @@ pub(crate) fn read(
                 rest.len()
             ));
         }
-        let mut r = [0u8; 8];
-        r[..n].copy_from_slice(&rest[..n]);
+        let r = low_bytes(rest, n);
         rest = &rest[n..];
         let at = at as usize;
-        let w = predict(p1, p2, at).wrapping_add(unzigzag(u64::from_le_bytes(r)));
+        let w = predict(p1, p2, at).wrapping_add(unzigzag(r));
         out[at..at + 8].copy_from_slice(&w.to_le_bytes());
     }
     if rest.len() != units.single.len() {
