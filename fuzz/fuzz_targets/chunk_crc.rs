@@ -1,6 +1,7 @@
 //! Fuzz target: the chunk CRC path (issue 25). The input is a list of bit flips — 5 bytes each:
 //! a byte offset (u32, little-endian, taken modulo the file's length) and an XOR mask — applied
-//! to the committed version-3 golden log. The property is stronger than "no panic": a read
+//! to the committed version-4 golden log (zstd chunks, the format written now; `cargo test` also
+//! applies the kept flips to the version-3 one). The property is stronger than "no panic": a read
 //! that succeeds returns the intact log's events, and a fold that succeeds ends in the intact
 //! log's State. A flip that reaches the user unnoticed (a silent change of the history) fails
 //! the target. Its corpus starts from `tests/fuzz-regressions/chunk_crc/` (flips inside a
@@ -15,7 +16,7 @@ use lfd_core::{Envelope, Model};
 use lfd_log::{fold_all, LogReader};
 use libfuzzer_sys::fuzz_target;
 
-const LOG: &[u8] = include_bytes!("../../golden/logs/v3-cucumber_short.mcap");
+const LOG: &[u8] = include_bytes!("../../golden/logs/v4-cucumber_short.mcap");
 
 struct Intact {
     model: Model,
