@@ -22,26 +22,25 @@ struct Case {
     says: Vec<String>,
 }
 
-/// A folder laid out like the repository (`scenarios/` with the real sources) for one case.
+/// A folder laid out like the repository (a copy of `scenarios/`, every file) for one case.
 fn layout(case: &str) -> PathBuf {
     let dir = tmp(&format!("bad-{case}"));
     let _ = std::fs::remove_dir_all(&dir);
-    let from = repo().join("scenarios");
-    let to = dir.join("scenarios");
-    for rel in [
-        "cucumber.toml",
-        "cucumber_recorded.toml",
-        "pick_place.toml",
-        "objects.toml",
-        "robots/baxter_right_arm.urdf",
-        "skills/skills.csv",
-        "demos/cucumber_mocap_60hz.csv",
-    ] {
-        let dst = to.join(rel);
-        std::fs::create_dir_all(dst.parent().unwrap()).unwrap();
-        std::fs::copy(from.join(rel), &dst).unwrap();
-    }
+    copy_tree(&repo().join("scenarios"), &dir.join("scenarios"));
     dir
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for entry in std::fs::read_dir(from).unwrap() {
+        let path = entry.unwrap().path();
+        let dst = to.join(path.file_name().unwrap());
+        if path.is_dir() {
+            copy_tree(&path, &dst);
+        } else {
+            std::fs::copy(&path, &dst).unwrap();
+        }
+    }
 }
 
 /// Replaces the first `from` by `to` in `dir/rel`; returns the 1-based line of the edit.
@@ -106,7 +105,8 @@ fn scenario_cases() -> Vec<(PathBuf, Case)> {
             code: 2,
             says: strings(&[
                 "simulate: scenarios/cucumbr.toml: cannot read: No such file or directory",
-                "the scenarios in scenarios/ are cucumber.toml, cucumber_recorded.toml, pick_place.toml",
+                "the scenarios in scenarios/ are cucumber.toml, cucumber_recorded.toml, paper_one_stroke.toml, \
+                 pick_place.toml, scoop.toml, vegetables.toml",
             ]),
         },
     ));
