@@ -20,6 +20,8 @@ pub mod writer;
 #[cfg(test)]
 mod crc_tests;
 #[cfg(test)]
+mod damage_tests;
+#[cfg(test)]
 mod fold_tests;
 #[cfg(test)]
 mod roundtrip_tests;
