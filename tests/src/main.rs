@@ -11,6 +11,7 @@ mod kit_thresholds;
 mod kit_variants;
 mod learning;
 mod physics;
+mod recorded;
 mod recording;
 mod replay;
 mod resume;
