@@ -1,0 +1,189 @@
+//! Choose: what the executor does next — the learner's action for a new attempt on the
+//! vegetable on the board (`ActionAdded` when it explores a new force, then `AttemptStarted`),
+//! and within an attempt the skill that runs next (the policy's next step, or the closing
+//! retract). It owns these two choices; it must not run a skill's tick, judge an attempt or
+//! update Q.
+
+use lfd_core::event::{
+    AttemptEvaluated, AttemptStarted, ClustersAssigned, Event, PolicyInferred, SkillStarted,
+};
+use lfd_core::scenario::{Method, ObjectKind};
+use lfd_core::state::State;
+use lfd_core::types::{ObjectId, Skill};
+use lfd_core::Model;
+
+use super::batch::Batch;
+use super::perceive::OnBoard;
+use crate::learn::{self, kmeans};
+use crate::skills;
+use crate::world::WorldModel;
+
+/// The skill whose force the learner chooses: the policy's first contact skill.
+pub fn learned_skill(state: &State) -> Skill {
+    state
+        .inference
+        .policy
+        .as_ref()
+        .and_then(|p| {
+            p.steps
+                .iter()
+                .find(|s| matches!(s.skill, Skill::MoveWithContact | Skill::Scoop))
+        })
+        .map_or(Skill::MoveWithContact, |s| s.skill)
+}
+
+/// The index of the Q state labelled `label`.
+pub(super) fn state_index(clusters: &ClustersAssigned, label: &str) -> Option<u16> {
+    clusters
+        .state_labels
+        .iter()
+        .position(|l| l == label)
+        .map(|i| i as u16)
+}
+
+/// Every evaluated attempt on the cluster's vegetables, oldest first.
+pub fn cluster_attempts(state: &State, cluster: u8) -> Vec<AttemptEvaluated> {
+    state
+        .learner
+        .attempts
+        .iter()
+        .filter(|a| a.cluster == cluster)
+        .cloned()
+        .collect()
+}
+
+/// Pushes the learner's choice for the next attempt on `veg` (`ActionAdded`?, `AttemptStarted`);
+/// Err (the `RunFinished`'s reason) when the vegetable has no cluster or Q table.
+pub(super) fn start_attempt(
+    model: &Model,
+    wm: &WorldModel,
+    state: &State,
+    policy: &PolicyInferred,
+    clusters: &ClustersAssigned,
+    veg: &OnBoard<'_>,
+    batch: &mut Batch<'_>,
+) -> Result<(), String> {
+    let (class, object) = (veg.class, veg.object);
+    // A task on an object that is not produce (a pick-and-place, a scoop) has no stiffness
+    // cluster: it learns in cluster 0's table.
+    let produce = model.object(object).class.kind == ObjectKind::Produce;
+    let cluster = match kmeans::cluster_of(clusters, class) {
+        Some(c) => c,
+        None if !produce => 0,
+        None => return Err(format!("vegetable class `{class}` is not in the stiffness clusters (it has no youngs_modulus_pa)")),
+    };
+    let initial = model.object(object).class.initial_state().to_string();
+    let s = state_index(clusters, &initial).unwrap_or(0);
+    let slot = state.exec.vegetable_index;
+    let history: Vec<_> = state
+        .learner
+        .attempts
+        .iter()
+        .filter(|a| a.vegetable_index == slot)
+        .cloned()
+        .collect();
+    let Some(table) = state.learner.tables.get(cluster as usize) else {
+        return Err(format!("no Q table for cluster {cluster}"));
+    };
+    let resistance_n = database_resistances(model, wm);
+    let input = learn::ChoiceInput {
+        spec: &model.spec.learning,
+        skill: learned_skill(state),
+        cluster,
+        table,
+        s,
+        history: &history,
+        cluster_history: &cluster_attempts(state, cluster),
+        seed: state.seed,
+        rng_explore_word_pos: state.rng.explore,
+        oracle_window_n: oracle_window(model, state, object),
+        prior: learn::signature::Prior {
+            run: &state.learner.attempts,
+            resistance_n: &resistance_n,
+            object,
+            spread: wm.produce(object).map_or(0.0, |pm| pm.individual_spread),
+        },
+    };
+    // A policy without a force skill has no force to learn: its attempts repeat it.
+    let choice = if learn::learns_force(&policy.steps) {
+        learn::choose(&input).map_err(|e| e.to_string())?
+    } else {
+        learn::repeat(state.rng.explore)
+    };
+    if let Some(a) = choice.added.clone() {
+        batch.push(Event::ActionAdded(a));
+    }
+    batch.push(Event::AttemptStarted(AttemptStarted {
+        attempt: state.exec.attempts_started + 1,
+        vegetable: object,
+        vegetable_index: slot,
+        vegetable_attempt: state.exec.slot_attempts + 1,
+        cluster,
+        action: choice.action,
+        target_force_n: choice.target_force_n,
+        choice: choice.choice,
+        s,
+        rng_explore_word_pos: choice.rng_explore_word_pos,
+    }));
+    Ok(())
+}
+
+/// The object database's cutting resistance G_c·w of every scene object (0: not produce): class
+/// values, the a-priori knowledge the controller's engagement sensing uses too.
+fn database_resistances(model: &Model, wm: &WorldModel) -> Vec<f64> {
+    (0..model.objects.len() as ObjectId)
+        .map(|o| wm.produce(o).map_or(0.0, |pm| pm.cutting_resistance_n))
+        .collect()
+}
+
+/// The individual's true (engagement, damage) force for `Method::Oracle`, the one baseline
+/// allowed the world's truth; None for every other method, so no learner can read it.
+fn oracle_window(model: &Model, state: &State, object: ObjectId) -> Option<(f64, f64)> {
+    if model.spec.learning.method != Method::Oracle {
+        return None;
+    }
+    let ind = state.objects.get(object as usize)?.individual.as_ref()?;
+    Some((ind.engage_force_n, ind.damage_force_n))
+}
+
+/// The `SkillStarted` of the attempt's next skill: the policy's next step unless a skill
+/// failed, then the closing retract; None when the closing retract has ended (the attempt is
+/// to be evaluated).
+pub(super) fn next_skill(
+    model: &Model,
+    wm: &WorldModel,
+    state: &State,
+    policy: &PolicyInferred,
+    attempt: &AttemptStarted,
+) -> Option<SkillStarted> {
+    let n_steps = policy.steps.len() as u32;
+    let next = state.exec.next_step;
+    if state.exec.failure.is_none() && next < n_steps {
+        let step = &policy.steps[next as usize];
+        let object = skills::slot_object(model, attempt.vegetable, step.object);
+        let force = attempt.target_force_n;
+        return Some(skills::start(
+            model, wm, state, next, step.skill, object, false, force,
+        ));
+    }
+    if state.exec.retracted {
+        return None;
+    }
+    let after = next.min(n_steps.saturating_sub(1));
+    let obj = skills::slot_object(
+        model,
+        attempt.vegetable,
+        policy.steps.get(after as usize).and_then(|s| s.object),
+    )
+    .or(Some(attempt.vegetable));
+    Some(skills::start(
+        model,
+        wm,
+        state,
+        after,
+        Skill::Retract,
+        obj,
+        true,
+        0.0,
+    ))
+}
