@@ -27,7 +27,7 @@ use super::gains::{
 use super::laws::{law, phase_now, ControlLaw};
 use super::plan;
 use super::scratch::Scratch;
-use super::sensing::{sense_contact, ContactSensing, Sensed};
+use super::sensing::{sense_contact, ArmNow, ContactSensing, Sensed};
 use crate::world::{inertia_hold_torque, tool_pose_and_jacobian, WorldModel, DT_S};
 
 /// One tick of the running skill's controller. None when no skill runs.
@@ -53,7 +53,7 @@ pub(crate) fn command_in(ctx: &SkillContext<'_>) -> SkillCommanded {
     let ph = phase_now(ctx, &tool);
     let (law, waypoint) = law(ctx, &tool, &ph);
     let n_sense = sensing_normal(ctx, &law);
-    let sensing = sense_contact(ctx, &n_sense, &payload_v);
+    let sensing = sense_tick(ctx, &n_sense, &payload_v);
     let set_point = tool_set_point(ctx, &law, &sensing.sensed);
     let qd_prev = prev.map_or(state.robot.q, |c| c.desired_q);
     let desired_q = joint_set_point(ctx, &law, &qd_prev, &set_point);
@@ -102,6 +102,22 @@ pub(crate) fn command_in(ctx: &SkillContext<'_>) -> SkillCommanded {
         no_contact_ticks: sensing.no_contact_ticks,
         anchor: ctx.anchor,
     }
+}
+
+/// This tick's contact sensing along `n` at the context's kinematics; `payload_v` is the F/T
+/// payload's velocity at (q, q̇).
+fn sense_tick(
+    ctx: &SkillContext<'_>,
+    n: &Vector3<f64>,
+    payload_v: &Vector3<f64>,
+) -> ContactSensing {
+    let arm = ArmNow {
+        hand: &ctx.kinematics.hand,
+        tool_jac: &ctx.kinematics.tool_jac,
+        payload_velocity: payload_v,
+    };
+    let stroke_object = ctx.stroke.as_ref().map(|k| k.object);
+    sense_contact(ctx.wm, ctx.state, &arm, stroke_object, n)
 }
 
 /// The normal the F/T is read against: the believed surface's where the tool is (the strip's

@@ -2,8 +2,8 @@
 //! one tick, gathered once from the State — the `SkillStarted`, the policy step, what the hand
 //! holds, the camera anchor after this tick's frame, the attempt's stroke (through the run's
 //! memo, [`super::scratch`]) and the arm's kinematics at the state's q. It owns this gathering
-//! and the mapping of a policy step's object onto the attempt's vegetable; it computes no law
-//! and must not write the State.
+//! (which object the stroke is planned on is [`super::aim`]'s); it computes no law and must not
+//! write the State.
 
 use std::sync::Arc;
 
@@ -11,6 +11,7 @@ use lfd_core::event::{AnchorEstimate, PolicyStep, SegmentClassified, SkillStarte
 use lfd_core::types::{Joints, ObjectId, Skill, Vec3};
 use lfd_core::{Model, State};
 
+use super::aim::{plan_object, slot_object};
 use super::plan::{self, Stroke};
 use super::scratch::{Scratch, StrokeKey};
 use super::sensing::{believed_position, updated_anchor};
@@ -81,13 +82,7 @@ pub fn context<'a>(
     let object = started.object;
     let anchor = object.and_then(|o| updated_anchor(state, o));
     // A transport that carries the tool to a stroke plans on the stroke's object.
-    let stroke_object = if started.skill == Skill::Transport
-        && super::handling::leads_to_stroke(state, started.policy_step)
-    {
-        super::start::stroke_object(model, state, started.policy_step)
-    } else {
-        object
-    };
+    let stroke_object = plan_object(model, state, started.skill, started.policy_step, object);
     let stroke_anchor = if stroke_object == object {
         anchor
     } else {
@@ -228,15 +223,4 @@ fn stroke_memo(
 ) -> Option<Arc<Stroke>> {
     let i = stroke_inputs(model, state, policy_step, object, anchor)?;
     scratch.stroke(i.key, &i.seg.relative_trajectory_m, || i.stroke(wm, state))
-}
-
-/// The object a policy step acts on during an attempt on `vegetable`: the policy's task object
-/// stands for whichever vegetable the attempt works on (the demonstration showed one cucumber;
-/// the sequence brings others, each a scene object of its class).
-pub fn slot_object(
-    model: &Model,
-    vegetable: ObjectId,
-    step_object: Option<ObjectId>,
-) -> Option<ObjectId> {
-    step_object.map(|o| if o == model.task_object { vegetable } else { o })
 }

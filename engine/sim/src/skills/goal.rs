@@ -20,6 +20,7 @@ use super::gains::{
     TRAJECTORY_GRACE_S,
 };
 use super::laws::{law, lifts_to_next_stroke, ControlLaw, SkillPhase};
+use super::plan;
 use super::scratch::Scratch;
 use super::targets::{object_anchor, relative_point};
 use crate::world::sensors::{DAMAGED_STATE, PEELED_STATE, PEELED_STATE_FRACTION};
@@ -187,7 +188,7 @@ fn stroke_done(ctx: &SkillContext<'_>, last: &SkillCommanded) -> Option<SkillOut
 /// strokes before the last one and the put-down run, and the attempt's self-evaluation after
 /// the closing retract judges them all).
 fn judged_at_stroke_end(ctx: &SkillContext<'_>) -> bool {
-    let steps = super::plan::contact_steps(ctx.model, ctx.state);
+    let steps = plan::contact_steps(ctx.model, ctx.state);
     let last = steps
         .last()
         .is_some_and(|(i, _)| *i == ctx.started.policy_step);

@@ -9,11 +9,12 @@ use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use lfd_core::types::{Joints, Skill};
 
+use super::aim;
 use super::context::SkillContext;
 use super::gains::{
     APPROACH_CLEARANCE_M, FORCE_RAMP_S, MIN_TRANSFER_S, REACH_TOL_M, TRANSFER_PEAK_RAD_PER_S,
 };
-use super::handling::{leads_to_stroke, pick_up_target, put_down_target, HandTarget};
+use super::handling::{leads_to_stroke, HandTarget};
 use super::plan::{self, Stroke};
 use super::targets::{
     object_anchor, relative_end, relative_point, retract_goal, start_orientation,
@@ -212,46 +213,43 @@ pub(crate) fn law(
                 .unwrap_or((start, 0, 0.0));
             (reach(p), wp)
         }
-        (Skill::Transport, _) => match put_down_target(ctx.model, ctx.wm, ctx.state, s.policy_step)
-        {
-            Some(t) => (
-                ControlLaw::Reach {
-                    goal: via_above(ctx, &t.tool_m),
-                    orient: transfer_orientation(ctx, &t),
-                },
-                0,
-            ),
-            None => (reach(transport_goal(ctx).unwrap_or(start)), 0),
-        },
         (Skill::Grasp | Skill::Release, _) => (reach(start), 0),
-        (Skill::Approach | Skill::VisualServoing, _)
-            if s.object.is_some_and(|o| {
-                pick_up_target(ctx.model, ctx.wm, ctx.state, s.policy_step, o).is_some()
-            }) =>
-        {
-            let o = s.object.unwrap_or_default();
-            let t = pick_up_target(ctx.model, ctx.wm, ctx.state, s.policy_step, o);
-            let t = t.unwrap_or(HandTarget {
-                tool_m: start,
-                orient: start_orient,
-            });
-            (
-                ControlLaw::Reach {
-                    goal: via_above(ctx, &t.tool_m),
-                    orient: transfer_orientation(ctx, &t),
-                },
-                0,
-            )
+        // No stroke to go to: the hand's pick-up or put-down place, else the demonstration's.
+        (Skill::Approach | Skill::VisualServoing | Skill::Transport, _) => {
+            match aim::hand_target(
+                ctx.model,
+                ctx.wm,
+                ctx.state,
+                s.skill,
+                s.policy_step,
+                s.object,
+            ) {
+                Some(t) => (
+                    ControlLaw::Reach {
+                        goal: via_above(ctx, &t.tool_m),
+                        orient: transfer_orientation(ctx, &t),
+                    },
+                    0,
+                ),
+                None if s.skill == Skill::Transport => {
+                    (reach(transport_goal(ctx).unwrap_or(start)), 0)
+                }
+                None => (reach(relative_goal(ctx)), 0),
+            }
         }
-        (Skill::Approach | Skill::VisualServoing | Skill::GuardedMove | Skill::Scoop, _) => {
-            let goal = if s.object.is_some() {
-                let anchor = object_anchor(ctx);
-                relative_end(ctx.state, s.policy_step, &anchor).unwrap_or(Vector3::from(anchor))
-            } else {
-                start
-            };
-            (reach(goal), 0)
-        }
+        (Skill::GuardedMove | Skill::Scoop, _) => (reach(relative_goal(ctx)), 0),
+    }
+}
+
+/// The end of the demonstration's relative trajectory, re-anchored on the skill's object (the
+/// skill's start without one).
+fn relative_goal(ctx: &SkillContext<'_>) -> Vector3<f64> {
+    let s = ctx.started;
+    if s.object.is_some() {
+        let anchor = object_anchor(ctx);
+        relative_end(ctx.state, s.policy_step, &anchor).unwrap_or(Vector3::from(anchor))
+    } else {
+        Vector3::from(s.start_tool_m)
     }
 }
 

@@ -46,18 +46,25 @@
 //!
 //! Gains are estimates, chosen for the Baxter model at 1 kHz (each constant says why).
 //!
-//! The folder, by what each part owns:
-//! - [`gains`]: every tuning constant and the logged [`Gains`](lfd_core::event::Gains);
-//! - [`sensing`]: the believed object position, the F/T contact estimate, the contact flags;
-//! - [`context`]: what one tick reads, gathered once ([`SkillContext`]);
-//! - [`start`](mod@start): the `SkillStarted` of a policy step;
-//! - [`targets`]: where the set-point aims and how the tool is oriented;
-//! - [`laws`]: which control law runs this tick ([`laws::ControlLaw`]) and the skill's phase;
-//! - [`command`](mod@command): the set-point, joint step and torque of one tick;
-//! - [`goal`](mod@goal): the goal conditions;
-//! - [`tick`]: goal then command from one context;
-//! - [`plan`] (the stroke), [`control`] (control arithmetic), [`scratch`] (the memos).
+//! The folder, in layers: a file uses only files of the layers above its own (no import
+//! circle; `grep -n 'use super::' engine/sim/src/skills/*.rs` shows it).
+//! 1. [`gains`] (every tuning constant and the logged [`Gains`](lfd_core::event::Gains)),
+//!    [`control`] (control arithmetic), [`plan`] (the stroke), [`scratch`] (the memos);
+//! 2. [`sensing`]: the believed object position, the F/T contact estimate, the contact flags;
+//! 3. [`handling`]: the hand's pick-up and put-down places of a tool, which step leads to a
+//!    stroke;
+//! 4. [`aim`]: **the one place that decides which target a skill aims at** — the object a
+//!    step acts on in the attempt, the object its stroke is planned on, the strip a gross
+//!    motion ends above, the hand's place;
+//! 5. [`context`]: what one tick reads, gathered once ([`SkillContext`]);
+//! 6. [`targets`]: where the set-point aims and how the tool is oriented;
+//! 7. [`start`](mod@start): the `SkillStarted` of a policy step; [`laws`]: which control law
+//!    runs this tick ([`laws::ControlLaw`]) and the skill's phase;
+//! 8. [`command`](mod@command): the set-point, joint step and torque of one tick;
+//!    [`goal`](mod@goal): the goal conditions;
+//! 9. [`tick`]: goal then command from one context.
 
+pub mod aim;
 pub mod command;
 pub mod context;
 pub mod control;
@@ -72,8 +79,9 @@ pub mod start;
 pub mod targets;
 pub mod tick;
 
+pub use aim::slot_object;
 pub use command::command;
-pub use context::{context, slot_object, stroke_of, ArmKinematics, SkillContext};
+pub use context::{context, stroke_of, ArmKinematics, SkillContext};
 pub use gains::gains;
 pub use goal::goal;
 pub use laws::{transfer_duration, SkillPhase};

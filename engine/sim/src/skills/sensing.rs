@@ -14,11 +14,10 @@ use lfd_core::event::AnchorEstimate;
 use lfd_core::types::{ObjectId, Vec3};
 use lfd_core::State;
 
-use super::context::SkillContext;
 use super::control::point_velocity;
 use super::gains::{CONTACT_OFF_N, CONTACT_ON_N, SLIDING_SPEED_M_PER_S};
 use crate::world::sensors::payload_wrench_at_rest;
-use crate::world::{WorldModel, DT_S};
+use crate::world::{ToolJacobian, WorldModel, DT_S};
 
 /// Where the robot believes `object` is: the camera anchor estimate, else the last centroid the
 /// camera saw, else the scene's placement (before the first camera frame).
@@ -147,22 +146,32 @@ pub(crate) struct ContactSensing {
     pub sliding: bool,
 }
 
+/// Where the arm is this tick, as contact sensing reads it: the hand (tip link) pose, the tool
+/// point's Jacobian and the F/T payload's velocity at the state's (q, q̇).
+pub(crate) struct ArmNow<'k> {
+    pub hand: &'k nalgebra::Isometry3<f64>,
+    pub tool_jac: &'k ToolJacobian,
+    pub payload_velocity: &'k Vector3<f64>,
+}
+
 /// Senses the contact along `n` from the F/T reading, with the contact hysteresis and the
-/// contact-loss count carried from the last command; `payload_velocity_now` is the F/T
-/// payload's velocity at this tick's (q, q̇).
+/// contact-loss count carried from the last command; `stroke_object` is the object of the
+/// skill's stroke (its database cutting values tell engagement).
 pub(crate) fn sense_contact(
-    ctx: &SkillContext<'_>,
+    wm: &WorldModel,
+    state: &State,
+    arm: &ArmNow<'_>,
+    stroke_object: Option<ObjectId>,
     n: &Vector3<f64>,
-    payload_velocity_now: &Vector3<f64>,
 ) -> ContactSensing {
-    let prev = ctx.state.exec.last_command.as_ref();
+    let prev = state.exec.last_command.as_ref();
     let sensed = sense_at(
-        ctx.wm,
-        ctx.state,
+        wm,
+        state,
         n,
         prev.map(|c| Vector3::from(c.payload_velocity_m_per_s)),
-        &ctx.kinematics.hand,
-        payload_velocity_now,
+        arm.hand,
+        arm.payload_velocity,
     );
     let was_contact = prev.is_some_and(|c| c.sensed_contact);
     let contact = if was_contact {
@@ -170,10 +179,8 @@ pub(crate) fn sense_contact(
     } else {
         sensed.normal_n > CONTACT_ON_N
     };
-    let cutting = ctx
-        .stroke
-        .as_ref()
-        .and_then(|k| ctx.wm.produce(k.object))
+    let cutting = stroke_object
+        .and_then(|o| wm.produce(o))
         .map(|pm| (pm.contact.blade_friction, pm.cutting_resistance_n));
     let engaged = contact
         && cutting
@@ -186,7 +193,7 @@ pub(crate) fn sense_contact(
     } else {
         0
     };
-    let tool_velocity = point_velocity(&ctx.kinematics.tool_jac, &ctx.state.robot.qd);
+    let tool_velocity = point_velocity(arm.tool_jac, &state.robot.qd);
     let sliding = (tool_velocity - n * tool_velocity.dot(n)).norm() > SLIDING_SPEED_M_PER_S;
     ContactSensing {
         sensed,

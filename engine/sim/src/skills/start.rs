@@ -10,6 +10,7 @@ use lfd_core::event::SkillStarted;
 use lfd_core::types::{Joints, ObjectId, Skill, Vec3};
 use lfd_core::{Model, State};
 
+use super::aim;
 use super::context::stroke_of;
 use super::control;
 use super::gains::{
@@ -53,20 +54,15 @@ pub fn start(
     };
     let transfer_q = match skill {
         Skill::Retract if appended => Some(model.spec.execution.home_q),
-        Skill::Approach | Skill::VisualServoing => object.and_then(|o| {
-            transfer_above_strip(model, wm, state, policy_step, o).or_else(|| {
-                handling::pick_up_target(model, wm, state, policy_step, o)
-                    .and_then(|t| handling::transfer_above(model, wm, state, &t))
-            })
-        }),
-        // A transport that carries the tool to a stroke ends at the stroke's approach point; one
-        // that carries it to its put-down place, above that place.
-        Skill::Transport if !appended && handling::leads_to_stroke(state, policy_step) => {
-            stroke_object(model, state, policy_step)
+        // Above the strip the motion leads to, else above the hand's pick-up or put-down place.
+        Skill::Approach | Skill::VisualServoing | Skill::Transport => {
+            aim::strip_object(model, state, skill, policy_step, object, appended)
                 .and_then(|o| transfer_above_strip(model, wm, state, policy_step, o))
+                .or_else(|| {
+                    aim::hand_target(model, wm, state, skill, policy_step, object)
+                        .and_then(|t| handling::transfer_above(model, wm, state, &t))
+                })
         }
-        Skill::Transport => handling::put_down_target(model, wm, state, policy_step)
-            .and_then(|t| handling::transfer_above(model, wm, state, &t)),
         _ => None,
     };
     SkillStarted {
@@ -85,13 +81,6 @@ pub fn start(
         seen_peeled_fraction: seen,
         true_peeled_fraction: truth,
     }
-}
-
-/// The object of the stroke that policy step `policy_step` leads to, on the attempt's vegetable.
-pub(crate) fn stroke_object(model: &Model, state: &State, policy_step: u32) -> Option<ObjectId> {
-    let (_, o, _) = super::plan::stroke_step(model, state, policy_step)?;
-    let attempt = state.exec.attempt.as_ref()?;
-    super::context::slot_object(model, attempt.vegetable, Some(o))
 }
 
 /// The approach's transfer configuration: an IK solution (from home) with the tool
