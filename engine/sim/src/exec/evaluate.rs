@@ -32,7 +32,7 @@
 use lfd_core::event::{AttemptEvaluated, AttemptStarted, ClustersAssigned};
 use lfd_core::scenario::Credit;
 use lfd_core::state::State;
-use lfd_core::types::FailureReason;
+use lfd_core::types::{FailureReason, ObjectId};
 use lfd_core::Model;
 
 use super::choose::state_index;
@@ -58,7 +58,70 @@ pub fn evaluate(
 ) -> AttemptEvaluated {
     let l = &model.spec.learning;
     let exec = &state.exec;
-    let veg = attempt.vegetable;
+    let st = &exec.stroke;
+    let goal_state = model.spec.task.goal_state.as_str();
+    let v = verdict(model, wm, state, attempt.vegetable);
+    let frac = |n: u32| {
+        if st.ticks == 0 {
+            0.0
+        } else {
+            n as f64 / st.ticks as f64
+        }
+    };
+    let reason = reason(state, goal_state, &v);
+    let s_next = if v.goal_reached {
+        state_index(clusters, goal_state).unwrap_or(attempt.s)
+    } else if v.damaged {
+        state_index(clusters, DAMAGED).unwrap_or(attempt.s)
+    } else {
+        attempt.s
+    };
+    // Done with this individual? The next attempt needs a fresh strip on it.
+    let limit = exec.slot_attempts >= model.spec.execution.max_attempts_per_vegetable;
+    let mut eval = AttemptEvaluated {
+        attempt: attempt.attempt,
+        vegetable: attempt.vegetable,
+        vegetable_index: attempt.vegetable_index,
+        cluster: attempt.cluster,
+        action: attempt.action,
+        target_force_n: attempt.target_force_n,
+        goal_reached: v.goal_reached,
+        goal_reached_true: v.goal_true,
+        reward: learn::reward(l, v.goal_reached),
+        reason,
+        peeled_fraction_gained: v.gain,
+        mean_normal_force_n: st.mean_normal_n(),
+        min_normal_force_n: st.min_normal_n,
+        max_normal_force_n: st.max_normal_n,
+        std_normal_force_n: st.std_normal_n(),
+        contact_fraction: frac(st.contact_ticks),
+        engaged_fraction: st.engaged_fraction(),
+        contact_losses: st.contact_losses,
+        stroke_ticks: st.ticks,
+        damage_seen: v.damaged,
+        damaged_true: v.damage_true,
+        s_next,
+        vegetable_done: v.goal_reached || v.damaged || limit,
+    };
+    if !eval.vegetable_done && l.credit == Credit::FreshStrip {
+        eval.vegetable_done = !next_strip_exists(model, wm, state, attempt, &eval);
+    }
+    eval
+}
+
+/// The robot's verdict on the attempt's credited surface (camera and F/T), and the world's
+/// truth recorded beside it.
+struct Verdict {
+    /// The credited visible peeled gain (camera).
+    gain: f64,
+    goal_reached: bool,
+    goal_true: bool,
+    damaged: bool,
+    damage_true: bool,
+}
+
+fn verdict(model: &Model, wm: &WorldModel, state: &State, veg: ObjectId) -> Verdict {
+    let exec = &state.exec;
     let os = &state.objects[veg as usize];
     let goal_state = model.spec.task.goal_state.as_str();
     // The credited gains (camera; and the world's truth).
@@ -87,73 +150,38 @@ pub fn evaluate(
         (seen, seen)
     };
     // The robot's verdict, for every method: the truth is only recorded.
-    let goal_reached = goal_seen;
-    let damaged = damage_seen;
-    let frac = |n: u32| {
-        if st.ticks == 0 {
-            0.0
-        } else {
-            n as f64 / st.ticks as f64
-        }
-    };
-    let reason = if goal_reached {
+    Verdict {
+        gain,
+        goal_reached: goal_seen,
+        goal_true,
+        damaged: damage_seen,
+        damage_true,
+    }
+}
+
+/// The attempt's failure reason (see the module doc), None when it reached the goal.
+fn reason(state: &State, goal_state: &str, v: &Verdict) -> Option<FailureReason> {
+    let st = &state.exec.stroke;
+    if v.goal_reached {
         None
-    } else if damaged && no_force_window(st) {
+    } else if v.damaged && no_force_window(st) {
         Some(FailureReason::NoForceWindow)
-    } else if damaged {
+    } else if v.damaged {
         Some(FailureReason::Damage)
-    } else if let Some(r) = exec.failure {
+    } else if let Some(r) = state.exec.failure {
         Some(r)
     } else if goal_state != PEELED {
         // Every skill reached its control goal but the camera does not see the goal state.
         Some(FailureReason::GoalNotSeen)
     } else if st.ticks == 0 {
         Some(FailureReason::TrajectoryFailed)
-    } else if engaged_fraction < 0.95 {
+    } else if st.engaged_fraction() < 0.95 {
         Some(FailureReason::TooLittleForce)
     } else {
         // A stroke that ran to its end engaged: a flicker of the sensed contact on the way
         // (`contact_losses`) is no `contact_lost`, which is the skill's 200 ms dropout above.
         Some(FailureReason::GoalNotSeen)
-    };
-    let s_next = if goal_reached {
-        state_index(clusters, goal_state).unwrap_or(attempt.s)
-    } else if damaged {
-        state_index(clusters, DAMAGED).unwrap_or(attempt.s)
-    } else {
-        attempt.s
-    };
-    // Done with this individual? The next attempt needs a fresh strip on it.
-    let limit = exec.slot_attempts >= model.spec.execution.max_attempts_per_vegetable;
-    let mut eval = AttemptEvaluated {
-        attempt: attempt.attempt,
-        vegetable: veg,
-        vegetable_index: attempt.vegetable_index,
-        cluster: attempt.cluster,
-        action: attempt.action,
-        target_force_n: attempt.target_force_n,
-        goal_reached,
-        goal_reached_true: goal_true,
-        reward: learn::reward(l, goal_reached),
-        reason,
-        peeled_fraction_gained: gain,
-        mean_normal_force_n: st.mean_normal_n(),
-        min_normal_force_n: st.min_normal_n,
-        max_normal_force_n: st.max_normal_n,
-        std_normal_force_n: st.std_normal_n(),
-        contact_fraction: frac(st.contact_ticks),
-        engaged_fraction,
-        contact_losses: st.contact_losses,
-        stroke_ticks: st.ticks,
-        damage_seen: damaged,
-        damaged_true: damage_true,
-        s_next,
-        vegetable_done: goal_reached || damaged || limit,
-    };
-    if !eval.vegetable_done && l.credit == Credit::FreshStrip {
-        eval.vegetable_done = !next_strip_exists(model, wm, state, attempt, &eval);
     }
-    eval
 }
 
 /// A gouging stroke that slid in contact with the blade felt engaged on less than this fraction
