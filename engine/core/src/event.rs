@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::types::{ContactFeature, FailureReason, Joints, ObjectId, Skill, Vec3};
+use crate::types::{ContactFeature, FailureReason, Joints, ObjectId, Skill, Slot, Vec3};
 
 /// Version of every encoded payload. A log of another version fails to load with a message
 /// naming both versions. 2: the model digest and the log's source names no longer hold the
@@ -348,7 +348,7 @@ pub struct AttemptStarted {
     /// The vegetable (object) being worked on.
     pub vegetable: ObjectId,
     /// 0-based position of the vegetable in the run's sequence (`learning.vegetables`).
-    pub vegetable_index: u32,
+    pub vegetable_index: Slot,
     /// 1-based attempt on this vegetable individual (the fresh strip's number under
     /// `Credit::FreshStrip`).
     pub vegetable_attempt: u32,
@@ -602,7 +602,7 @@ pub struct AttemptEvaluated {
     pub attempt: u32,
     pub vegetable: ObjectId,
     /// 0-based position of the vegetable in the run's sequence.
-    pub vegetable_index: u32,
+    pub vegetable_index: Slot,
     pub cluster: u8,
     pub action: u32,
     pub target_force_n: f64,

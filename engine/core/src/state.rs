@@ -11,7 +11,7 @@ use crate::event::{
     SkillCommanded, SkillStarted,
 };
 use crate::scenario::{Model, ObjectKind};
-use crate::types::{FailureReason, Joints, ObjectId, Vec3};
+use crate::types::{FailureReason, Joints, ObjectId, Slot, Vec3};
 
 /// Where the run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -246,7 +246,7 @@ pub struct ExecState {
     pub skill_camera_frame: u32,
     /// The vegetable slot being worked on (0-based into the sequence) and how many of them
     /// reached the goal.
-    pub vegetable_index: u32,
+    pub vegetable_index: Slot,
     pub vegetables_succeeded: u32,
     /// Attempts on the current slot, and on its current individual.
     pub slot_attempts: u32,

@@ -184,7 +184,10 @@ pub fn strips_used(
 }
 
 /// The evaluated attempts on the individual in slot `slot` (oldest first).
-pub fn slot_history(state: &State, slot: u32) -> Vec<lfd_core::event::AttemptEvaluated> {
+pub fn slot_history(
+    state: &State,
+    slot: lfd_core::types::Slot,
+) -> Vec<lfd_core::event::AttemptEvaluated> {
     state
         .learner
         .attempts
