@@ -11,7 +11,7 @@ use crate::event::{
     SkillCommanded, SkillStarted,
 };
 use crate::scenario::{Model, ObjectKind};
-use crate::types::{FailureReason, Joints, ObjectId, Vec3};
+use crate::types::{FailureReason, Joints, ObjectId, Slot, Vec3};
 
 /// Where the run is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -246,10 +246,13 @@ pub struct ExecState {
     pub skill_camera_frame: u32,
     /// The vegetable slot being worked on (0-based into the sequence) and how many of them
     /// reached the goal.
-    pub vegetable_index: u32,
+    pub vegetable_index: Slot,
     pub vegetables_succeeded: u32,
-    /// Attempts on the current slot, and on its current individual.
+    /// Attempts on the current slot.
     pub slot_attempts: u32,
+    /// Dead: never written or read. It stays only because every snapshot of logs v1–v4 (the
+    /// golden logs included) carries it; removing it changes the State's bytes and makes their
+    /// snapshots undecodable ("4 trailing bytes"), so it goes with a snapshot format change.
     pub individual_attempts: u32,
     /// The running attempt's stroke statistics.
     pub stroke: StrokeStats,
