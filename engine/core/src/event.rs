@@ -17,8 +17,10 @@ use crate::types::{ContactFeature, FailureReason, Joints, ObjectId, Skill, Slot,
 /// message is not repeated); the event types and every other channel are as in version 2.
 /// 4: chunks are zstd-compressed; `/exec/command`, `/world/step` and `/sensor/wrench` are
 /// predicted from the channel's two previous messages instead of masked; a snapshot holds no
-/// demonstration frames (they are the `/demo/frame` events); no message indexes. The event
-/// types are as in version 3 (`lfd_log::compact`, `lfd_log::snapshot`).
+/// demonstration frames (they are the `/demo/frame` events), and `ExecState` lost a field that
+/// was never written (`individual_attempts`; older snapshots are read through their own layout,
+/// `lfd_log::snapshot`); no message indexes. The event types are as in version 3
+/// (`lfd_log::compact`).
 pub const SCHEMA_VERSION: u32 = 4;
 /// Versions this build reads. Version 1 encodes every payload as version 2 does; only its model
 /// digest hashed the scenario's path as it was typed ([`crate::scenario::Sources::digest_v1`]).

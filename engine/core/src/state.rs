@@ -250,10 +250,6 @@ pub struct ExecState {
     pub vegetables_succeeded: u32,
     /// Attempts on the current slot.
     pub slot_attempts: u32,
-    /// Dead: never written or read. It stays only because every snapshot of logs v1–v4 (the
-    /// golden logs included) carries it; removing it changes the State's bytes and makes their
-    /// snapshots undecodable ("4 trailing bytes"), so it goes with a snapshot format change.
-    pub individual_attempts: u32,
     /// The running attempt's stroke statistics.
     pub stroke: StrokeStats,
     /// Visible peeled fraction (camera; and the world's truth) when the running attempt's first

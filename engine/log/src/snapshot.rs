@@ -116,8 +116,8 @@ pub(crate) fn encode(after_seq: u64, sim_time_ns: u64, state: &State, out: &mut 
 /// A decoded snapshot and how many demonstration frames it is missing (0 before version 4).
 pub(crate) fn decode(schema_version: u32, bytes: &[u8]) -> Result<(Snapshot, u32), String> {
     if schema_version < 4 {
-        let s: Snapshot = decode_payload(bytes).map_err(|e| e.to_string())?;
-        return Ok((s, 0));
+        let s: legacy::Snapshot = decode_payload(bytes).map_err(|e| e.to_string())?;
+        return Ok((s.into(), 0));
     }
     let v: V4 = decode_payload(bytes).map_err(|e| e.to_string())?;
     if !v.state.demo.frames.is_empty() {
@@ -134,6 +134,130 @@ pub(crate) fn decode(schema_version: u32, bytes: &[u8]) -> Result<(Snapshot, u32
     Ok((snap, v.demo_frames))
 }
 
+/// The State of versions 1–3, which `ExecState::individual_attempts` (never written) was part
+/// of. Every field is named in the conversions, so a field added to `State` or `ExecState`
+/// fails to compile here until its value for an old snapshot is decided.
+mod legacy {
+    use lfd_core::event::{
+        AnchorEstimate, AttemptStarted, RunFinished, SkillCommanded, SkillStarted,
+    };
+    use lfd_core::state::{
+        DemoState, InferenceState, LearnerState, ObjectState, Phase, RngPositions, RobotState,
+        StrokeStats,
+    };
+    use lfd_core::types::{FailureReason, Slot};
+    use serde::Deserialize;
+
+    #[derive(Debug, Deserialize)]
+    pub struct Snapshot {
+        after_seq: u64,
+        sim_time_ns: u64,
+        state: State,
+    }
+
+    #[derive(Debug, Deserialize)]
+    struct State {
+        last_seq: Option<u64>,
+        sim_time_ns: u64,
+        phase: Phase,
+        seed: u64,
+        rng: RngPositions,
+        demo: DemoState,
+        inference: InferenceState,
+        robot: RobotState,
+        objects: Vec<ObjectState>,
+        exec: ExecState,
+        learner: LearnerState,
+        finished: Option<RunFinished>,
+    }
+
+    #[derive(Debug, Deserialize)]
+    struct ExecState {
+        attempt: Option<AttemptStarted>,
+        attempts_started: u32,
+        skills_started: u32,
+        skill: Option<SkillStarted>,
+        skill_ticks: u32,
+        last_command: Option<SkillCommanded>,
+        camera_frames: u32,
+        next_step: u32,
+        failure: Option<FailureReason>,
+        retracted: bool,
+        skill_camera_frame: u32,
+        vegetable_index: Slot,
+        vegetables_succeeded: u32,
+        slot_attempts: u32,
+        _individual_attempts: u32,
+        stroke: StrokeStats,
+        seen_peeled_at_contact: Option<f64>,
+        true_peeled_at_contact: Option<f64>,
+        anchor: Option<AnchorEstimate>,
+    }
+
+    impl From<Snapshot> for crate::meta::Snapshot {
+        fn from(s: Snapshot) -> Self {
+            let State {
+                last_seq,
+                sim_time_ns,
+                phase,
+                seed,
+                rng,
+                demo,
+                inference,
+                robot,
+                objects,
+                exec,
+                learner,
+                finished,
+            } = s.state;
+            let state = lfd_core::State {
+                last_seq,
+                sim_time_ns,
+                phase,
+                seed,
+                rng,
+                demo,
+                inference,
+                robot,
+                objects,
+                exec: exec.into(),
+                learner,
+                finished,
+            };
+            crate::meta::Snapshot {
+                after_seq: s.after_seq,
+                sim_time_ns: s.sim_time_ns,
+                state,
+            }
+        }
+    }
+
+    impl From<ExecState> for lfd_core::state::ExecState {
+        fn from(e: ExecState) -> Self {
+            lfd_core::state::ExecState {
+                attempt: e.attempt,
+                attempts_started: e.attempts_started,
+                skills_started: e.skills_started,
+                skill: e.skill,
+                skill_ticks: e.skill_ticks,
+                last_command: e.last_command,
+                camera_frames: e.camera_frames,
+                next_step: e.next_step,
+                failure: e.failure,
+                retracted: e.retracted,
+                skill_camera_frame: e.skill_camera_frame,
+                vegetable_index: e.vegetable_index,
+                vegetables_succeeded: e.vegetables_succeeded,
+                slot_attempts: e.slot_attempts,
+                stroke: e.stroke,
+                seen_peeled_at_contact: e.seen_peeled_at_contact,
+                true_peeled_at_contact: e.true_peeled_at_contact,
+                anchor: e.anchor,
+            }
+        }
+    }
+}
+
 /// Versions 1–3's snapshot: encodes like [`Snapshot`] (bincode does not encode names).
 #[cfg(test)]
 #[derive(Serialize)]
@@ -143,14 +267,49 @@ pub(crate) struct SnapshotRef<'a> {
     pub state: &'a State,
 }
 
-/// What versions 1–3 wrote (for the tests that compare the two).
+/// What versions 1–3 wrote: the State's bytes with `ExecState::individual_attempts` (a u32 after
+/// `slot_attempts`) put back at its place, found by encoding the fields before it.
 #[cfg(test)]
 pub(crate) fn encode_v3(after_seq: u64, sim_time_ns: u64, state: &State) -> Vec<u8> {
-    lfd_core::codec::encode(&SnapshotRef {
+    let st = state;
+    let head = lfd_core::codec::encode(&(
+        after_seq,
+        sim_time_ns,
+        &st.last_seq,
+        st.sim_time_ns,
+        &st.phase,
+        st.seed,
+        &st.rng,
+        &st.demo,
+        &st.inference,
+        &st.robot,
+        &st.objects,
+    ));
+    let e = &st.exec;
+    let exec_head = lfd_core::codec::encode(&(
+        &e.attempt,
+        e.attempts_started,
+        e.skills_started,
+        &e.skill,
+        e.skill_ticks,
+        &e.last_command,
+        e.camera_frames,
+        e.next_step,
+        &e.failure,
+        e.retracted,
+        e.skill_camera_frame,
+        e.vegetable_index,
+        e.vegetables_succeeded,
+        e.slot_attempts,
+    ));
+    let mut bytes = lfd_core::codec::encode(&SnapshotRef {
         after_seq,
         sim_time_ns,
         state,
-    })
+    });
+    let at = head.len() + exec_head.len();
+    bytes.splice(at..at, 7u32.to_le_bytes());
+    bytes
 }
 
 #[cfg(test)]
@@ -184,9 +343,12 @@ mod tests {
     }
 
     #[test]
-    fn a_version_3_snapshot_keeps_its_frames() {
+    fn a_version_3_snapshot_keeps_its_frames_and_drops_the_dead_field() {
         let st = folded();
-        let (snap, missing) = decode(3, &encode_v3(1, 2, &st)).unwrap();
+        let v3 = encode_v3(1, 2, &st);
+        let (snap, missing) = decode(3, &v3).unwrap();
         assert_eq!((snap.state, missing), (st, 0));
+        // Read as version 4 the extra field misaligns everything after it.
+        assert!(decode(4, &v3).is_err());
     }
 }
