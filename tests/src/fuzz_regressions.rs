@@ -272,7 +272,8 @@ fn snapshot_with_a_huge_length_prefix() {
     assert!(
         errors
             .iter()
-            .any(|e| e.contains("snapshot: cannot decode lfd_log::meta::Snapshot")),
+            .any(|e| e.contains("snapshot: cannot decode ")
+                && e.ends_with("Snapshot: LimitExceeded")),
         "{errors:#?}"
     );
 }
