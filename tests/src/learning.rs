@@ -60,6 +60,7 @@ fn choice_input<'a>(
         rng_explore_word_pos: 0,
         oracle_window_n: None,
         prior: no_prior(),
+        advice: &[],
     }
 }
 

@@ -131,6 +131,7 @@ pub fn fields(model: &Model, event: &Event) -> String {
             q.cluster, q.state, q.action, q.q_old, q.q_new, q.reward, q.next_state, q.alpha, q.gamma
         ),
         Event::RunFinished(f) => summary::finished_line(model, f),
+        Event::AdviceGiven(a) => summary::advice_line(a),
         Event::ContentsPerceived(c) => {
             let fills: Vec<String> = c
                 .fills

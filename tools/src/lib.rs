@@ -3,6 +3,7 @@
 //! parse arguments and call these.
 
 pub mod analyze;
+pub mod coach;
 pub mod events;
 pub mod export;
 pub mod import;

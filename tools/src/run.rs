@@ -23,14 +23,50 @@ pub fn compile(sources: &Sources, seed: Option<u64>) -> anyhow::Result<Sim> {
     Sim::compile(model).with_context(|| format!("compiling {}", sources.scenario.path))
 }
 
+/// The coach of a run and the `lfd.run` keys that name it (none: an uncoached run).
+#[derive(Default)]
+pub struct Coaching<'c> {
+    pub coach: Option<&'c mut dyn lfd_sim::coach::Coach>,
+    pub meta: std::collections::BTreeMap<String, String>,
+}
+
+impl std::fmt::Debug for Coaching<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Coaching")
+            .field("coach", &self.coach.is_some())
+            .field("meta", &self.meta.keys())
+            .finish()
+    }
+}
+
+impl Coaching<'_> {
+    /// The run metadata of `sim`'s run with this coach.
+    pub fn run_meta(&self, sim: &Sim) -> RunMeta {
+        RunMeta {
+            coach: self.meta.clone(),
+            ..RunMeta::of_model(&sim.model)
+        }
+    }
+}
+
 /// Runs `sim` from its initial state into `recorder`, calling `progress` after every event.
 pub fn record<W: Write + Seek + Send + 'static>(
     sim: &Sim,
     recorder: &mut Recorder<W>,
+    progress: impl FnMut(&Envelope, &State) -> Halt,
+) -> Result<State, RunError<LogError>> {
+    record_coached(sim, recorder, None, progress)
+}
+
+/// [`record`] with a coach.
+pub fn record_coached<W: Write + Seek + Send + 'static>(
+    sim: &Sim,
+    recorder: &mut Recorder<W>,
+    coach: Option<&mut dyn lfd_sim::coach::Coach>,
     mut progress: impl FnMut(&Envelope, &State) -> Halt,
 ) -> Result<State, RunError<LogError>> {
     let mut state = State::initial(&sim.model);
-    lfd_sim::run(sim, &mut state, |env, st| {
+    lfd_sim::run_coached(sim, &mut state, coach, |env, st| {
         recorder.record(env, st)?;
         if progress(env, st) == Halt::ForKill {
             recorder.sync()?;
@@ -90,11 +126,21 @@ pub fn simulate_to_file(
     path: &Path,
     progress: impl FnMut(&Envelope, &State) -> Halt,
 ) -> anyhow::Result<State> {
-    let meta = RunMeta::of_model(&sim.model);
+    simulate_to_file_coached(sim, path, Coaching::default(), progress)
+}
+
+/// [`simulate_to_file`] with a coach.
+pub fn simulate_to_file_coached(
+    sim: &Sim,
+    path: &Path,
+    coaching: Coaching<'_>,
+    progress: impl FnMut(&Envelope, &State) -> Halt,
+) -> anyhow::Result<State> {
+    let meta = coaching.run_meta(sim);
     let partial = partial_of(path);
     let written = (|| {
         let mut recorder = Recorder::create(&partial, &sim.model.sources, &meta)?;
-        let state = record(sim, &mut recorder, progress)?;
+        let state = record_coached(sim, &mut recorder, coaching.coach, progress)?;
         recorder.finish_file()?;
         anyhow::Ok(state)
     })();
@@ -175,10 +221,19 @@ pub fn check_output_not_source(
 
 /// Simulates into memory; returns the log bytes and the final state.
 pub fn simulate_to_bytes(sim: &Sim, name: &str) -> anyhow::Result<(Vec<u8>, State)> {
-    let meta = RunMeta::of_model(&sim.model);
+    simulate_to_bytes_coached(sim, name, Coaching::default())
+}
+
+/// [`simulate_to_bytes`] with a coach.
+pub fn simulate_to_bytes_coached(
+    sim: &Sim,
+    name: &str,
+    coaching: Coaching<'_>,
+) -> anyhow::Result<(Vec<u8>, State)> {
+    let meta = coaching.run_meta(sim);
     let mut recorder: Recorder<Cursor<Vec<u8>>> =
         Recorder::in_memory(name, &sim.model.sources, &meta)?;
-    let state = record(sim, &mut recorder, |_, _| Halt::No)?;
+    let state = record_coached(sim, &mut recorder, coaching.coach, |_, _| Halt::No)?;
     let bytes = recorder.finish()?.into_inner();
     Ok((bytes, state))
 }
@@ -316,11 +371,15 @@ pub fn resume_file(
     let run = plan.run_meta();
     let sim = compile(plan.sources(), Some(run.seed))
         .with_context(|| format!("{}: compiling the log's own sources", log.display()))?;
+    let mut coach = crate::coach::from_meta(&run.coach, &sim, log)?;
     let lfd_log::resume::Continuation {
         mut state,
         mut sink,
     } = plan.begin(&sim.model)?;
-    lfd_sim::run(&sim, &mut state, |env, st| {
+    let coach = coach
+        .as_mut()
+        .map(|c| &mut **c as &mut dyn lfd_sim::coach::Coach);
+    lfd_sim::run_coached(&sim, &mut state, coach, |env, st| {
         sink.record(env, st)?;
         if progress(env, st) == Halt::ForKill {
             sink.sync()?;

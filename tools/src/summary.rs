@@ -396,6 +396,16 @@ pub fn segment_why(model: &Model, segments: &[SegmentClassified], s: &SegmentCla
     out
 }
 
+/// A coach's advice on a line (`replay --events`, the summaries, the Foxglove `/log`).
+pub fn advice_line(a: &lfd_core::event::AdviceGiven) -> String {
+    format!(
+        "coach on attempt {} ({}): {}",
+        a.attempt,
+        a.source.describe(),
+        a.advice.describe()
+    )
+}
+
 /// One attempt's evaluation on a line (replay's marker and the Foxglove `/log`).
 pub fn attempt_line(a: &lfd_core::event::AttemptEvaluated) -> String {
     format!(

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::advice::{Advice, AdviceGiven, CoachSource, CoachVerdict, Strength};
 use crate::types::{ContactFeature, FailureReason, Joints, ObjectId, Skill, Slot, Vec3};
 
 /// Version of every encoded payload. A log of another version fails to load with a message
@@ -25,15 +26,18 @@ use crate::types::{ContactFeature, FailureReason, Joints, ObjectId, Skill, Slot,
 /// are read through their own layouts (`lfd_log::legacy`). 6: granular contents: three
 /// `ObjectChange`s (`Dipped`, `Scooped`, `Poured`), the `ContentsPerceived` event, two failure
 /// reasons, all appended (a version-5 log decodes as it is); `ObjectState` and `ExecState` gained
-/// fields, so a version-5 snapshot is read through its own layout.
-pub const SCHEMA_VERSION: u32 = 6;
+/// fields, so a version-5 snapshot is read through its own layout. 7: coaching (issue 28): the
+/// `AdviceGiven` event on the `/coach` channel and `ActionChoice::Coached`, appended (a
+/// version-6 log decodes as it is); the State gained `coach`, so a version-6 snapshot is read
+/// through its own layout.
+pub const SCHEMA_VERSION: u32 = 7;
 /// Versions this build reads. Version 1 encodes every payload as version 2 does; only its model
 /// digest hashed the scenario's path as it was typed ([`crate::scenario::Sources::digest_v1`]).
 /// Version 2 holds the same events as version 3, every message in plain bincode; version 3 the
 /// same events as version 4 in its own encoding; version 4 the camera's objects without a
 /// heading. All replay, verify their snapshots and
 /// analyse; none can be re-simulated byte for byte (a new run writes version 4) or resumed.
-pub const READABLE_SCHEMA_VERSIONS: [u32; 6] = [1, 2, 3, 4, 5, 6];
+pub const READABLE_SCHEMA_VERSIONS: [u32; 7] = [1, 2, 3, 4, 5, 6, 7];
 
 /// The envelope of every event.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -69,6 +73,8 @@ pub enum Event {
     RunFinished(RunFinished),
     /// Last, so the encoded indices of the earlier events stay as they were (version 6).
     ContentsPerceived(ContentsPerceived),
+    /// A coach's advice on an attempt (version 7; last, like the one above).
+    AdviceGiven(AdviceGiven),
 }
 
 /// MCAP channels, one per row of DESIGN §3 (plus `/learn/cluster`).
@@ -90,11 +96,13 @@ pub enum Channel {
     LearnAttempt,
     LearnQ,
     Snapshot,
+    /// A coach's advice (version 7; last, so the earlier channels keep their ids).
+    Coach,
 }
 
 impl Channel {
     /// Every channel, in registration order (fixes MCAP channel ids).
-    pub const ALL: [Channel; 16] = [
+    pub const ALL: [Channel; 17] = [
         Channel::Run,
         Channel::DemoFrame,
         Channel::InferPik,
@@ -111,6 +119,7 @@ impl Channel {
         Channel::LearnAttempt,
         Channel::LearnQ,
         Channel::Snapshot,
+        Channel::Coach,
     ];
 
     /// The MCAP topic.
@@ -132,6 +141,7 @@ impl Channel {
             Channel::LearnAttempt => "/learn/attempt",
             Channel::LearnQ => "/learn/q",
             Channel::Snapshot => "/snapshot",
+            Channel::Coach => "/coach",
         }
     }
 
@@ -172,6 +182,7 @@ impl Event {
             Event::ActionAdded(_) => Channel::LearnAction,
             Event::AttemptStarted(_) | Event::AttemptEvaluated(_) => Channel::LearnAttempt,
             Event::QUpdated(_) => Channel::LearnQ,
+            Event::AdviceGiven(_) => Channel::Coach,
         }
     }
 
@@ -198,6 +209,7 @@ impl Event {
             Event::QUpdated(_) => "QUpdated",
             Event::RunFinished(_) => "RunFinished",
             Event::ContentsPerceived(_) => "ContentsPerceived",
+            Event::AdviceGiven(_) => "AdviceGiven",
         }
     }
 }
@@ -353,6 +365,9 @@ pub enum ActionChoice {
     /// The policy has no force skill, so there is no force to learn: the attempt runs the
     /// demonstrated policy again (action 0, no target force). Last, so older logs decode.
     Repeat,
+    /// The force a coach's directional verdict on the cluster's previous attempt asked for
+    /// (version 7; last, so older logs decode).
+    Coached,
 }
 
 /// An attempt at the policy begins.

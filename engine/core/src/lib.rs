@@ -2,6 +2,7 @@
 //! [`reduce`]. Everything here is a function of its inputs: no I/O, no RNG, no clock, no physics.
 //! The simulator (`lfd-sim`) proposes events; the log (`lfd-log`) stores them; this crate folds them.
 
+pub mod advice;
 pub mod carry;
 pub mod codec;
 pub mod event;

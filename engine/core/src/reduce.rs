@@ -3,7 +3,10 @@
 //! checks every invariant BEFORE it writes, so a rejected event leaves the State untouched.
 //! No physics, no RNG, no I/O, no clock, no decisions.
 
+mod coach;
 mod contents;
+
+pub use coach::MAX_PARTIAL_SAMPLES;
 
 use crate::event::*;
 use crate::scenario::Model;
@@ -440,6 +443,7 @@ fn check_event(model: &Model, state: &State, env: &Envelope) -> Result<(), Strin
             ensure(u.q_new.is_finite(), "q_new is not finite")
         }
         Event::RunFinished(_) => Ok(()),
+        Event::AdviceGiven(a) => coach::check_advice(state, a),
     }
 }
 
@@ -715,6 +719,7 @@ fn apply(state: &mut State, env: &Envelope) {
             state.finished = Some(f.clone());
             state.phase = Phase::Finished;
         }
+        Event::AdviceGiven(a) => coach::apply_advice(state, a),
     }
 }
 

@@ -346,6 +346,21 @@ pub struct State {
     pub exec: ExecState,
     pub learner: LearnerState,
     pub finished: Option<RunFinished>,
+    /// The coach's advice so far (version 7; empty in a run without a coach).
+    pub coach: CoachState,
+}
+
+/// What the coach has said, oldest first: one `AdviceGiven` per coached attempt.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct CoachState {
+    pub advice: Vec<crate::advice::AdviceGiven>,
+}
+
+impl CoachState {
+    /// The advice on attempt `attempt`, if the coach gave any.
+    pub fn on(&self, attempt: u32) -> Option<&crate::advice::AdviceGiven> {
+        self.advice.iter().rev().find(|a| a.attempt == attempt)
+    }
 }
 
 impl State {
@@ -395,6 +410,7 @@ impl State {
             exec: ExecState::default(),
             learner: LearnerState::default(),
             finished: None,
+            coach: CoachState::default(),
         }
     }
 

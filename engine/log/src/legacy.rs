@@ -6,7 +6,9 @@
 //!   `ExecState::individual_attempts`) and of version 4 (without the frames); in both,
 //!   `ObjectState` has no `seen_yaw_rad` (None);
 //! - snapshots of version 5: `ObjectState` and `ExecState` without version 6's granular
-//!   contents (nothing held, nothing spilled or seen: a version-5 scene had no contents).
+//!   contents (nothing held, nothing spilled or seen: a version-5 scene had no contents);
+//! - snapshots of version 6: the State without version 7's `coach` (no advice: coaching did
+//!   not exist).
 //!
 //! Every field is named in the conversions, so a field added to a State type or to `ObjectSeen`
 //! fails to compile here until its value for an old log is decided. This module decodes bytes;
@@ -216,7 +218,7 @@ impl From<ExecStateV5> for lfd_core::state::ExecState {
     }
 }
 
-/// The State of versions 1–5, its objects and exec parts of the version's layouts.
+/// The State of versions 1–6 (no coach), its objects and exec parts of the version's layouts.
 #[derive(Debug, Serialize, Deserialize)]
 struct StateV4<E, O = ObjectStateV4> {
     last_seq: Option<u64>,
@@ -242,7 +244,7 @@ impl<E: Into<lfd_core::state::ExecState>, O: Into<ObjectState>> From<StateV4<E, 
         } map {
             objects: objects.into_iter().map(Into::into).collect(),
             exec: exec.into(),
-        } into lfd_core::State)
+        } into lfd_core::State { coach: Default::default() })
     }
 }
 
@@ -254,11 +256,11 @@ struct SnapshotV3 {
 }
 
 #[derive(Debug, Serialize, Deserialize)]
-struct SnapshotV4<O = ObjectStateV4> {
+struct SnapshotV4<O = ObjectStateV4, E = ExecStateV5> {
     after_seq: u64,
     sim_time_ns: u64,
     demo_frames: u32,
-    state: StateV4<ExecStateV5, O>,
+    state: StateV4<E, O>,
 }
 
 /// A snapshot of versions 1–3.
@@ -283,10 +285,18 @@ pub(crate) fn snapshot_v5(bytes: &[u8]) -> Result<(Snapshot, u32), String> {
     frameless(5, s)
 }
 
-/// A version-4 or -5 snapshot, which holds no frames, and how many it is missing.
-fn frameless<O: Into<ObjectState>>(
+/// A snapshot of version 6 (today's objects and exec, no coach) and how many demonstration
+/// frames it is missing.
+pub(crate) fn snapshot_v6(bytes: &[u8]) -> Result<(Snapshot, u32), String> {
+    let s: SnapshotV4<ObjectState, lfd_core::state::ExecState> =
+        decode_payload(bytes).map_err(|e| e.to_string())?;
+    frameless(6, s)
+}
+
+/// A version-4, -5 or -6 snapshot, which holds no frames, and how many it is missing.
+fn frameless<O: Into<ObjectState>, E: Into<lfd_core::state::ExecState>>(
     version: u32,
-    s: SnapshotV4<O>,
+    s: SnapshotV4<O, E>,
 ) -> Result<(Snapshot, u32), String> {
     if !s.state.demo.frames.is_empty() {
         return Err(format!(
@@ -347,7 +357,7 @@ fn old_state<E, O>(
         last_seq, sim_time_ns, phase, seed, rng, demo, inference, robot, learner, finished,
     } map {
         objects: objects.into_iter().map(object).collect(),
-    } drop { exec } into StateV4 { exec: exec })
+    } drop { exec, coach } into StateV4 { exec: exec })
 }
 
 /// `state` as a version-5 reader gives it back: no contents held, spilled or seen.
@@ -408,6 +418,19 @@ pub(crate) fn encode_v4(after_seq: u64, sim_time_ns: u64, state: &lfd_core::Stat
 #[cfg(test)]
 pub(crate) fn encode_v5(after_seq: u64, sim_time_ns: u64, state: &lfd_core::State) -> Vec<u8> {
     let mut st = old_state(state, exec_v5(state.exec.clone()), object_v5);
+    st.demo.frames.clear();
+    lfd_core::codec::encode(&SnapshotV4 {
+        after_seq,
+        sim_time_ns,
+        demo_frames: state.demo.frames.len() as u32,
+        state: st,
+    })
+}
+
+/// What version 6 wrote for `state`: no frames, no coach.
+#[cfg(test)]
+pub(crate) fn encode_v6(after_seq: u64, sim_time_ns: u64, state: &lfd_core::State) -> Vec<u8> {
+    let mut st = old_state(state, state.exec.clone(), |o| o);
     st.demo.frames.clear();
     lfd_core::codec::encode(&SnapshotV4 {
         after_seq,

@@ -39,7 +39,15 @@ pub struct RunMeta {
     pub model_digest_hex: String,
     /// The bincode configuration of every payload ([`BINCODE_CONFIG_NAME`]).
     pub bincode_config: String,
+    /// The coach of a coached run (schema version 7): the record's keys that start with
+    /// [`COACH_KEY`] (`coach` = the `--coach` spec as given; a script coach adds its script's
+    /// text and every recording it names), so `simulate --resume` goes on with the same coach.
+    /// Empty for a run without a coach, whose record is as before.
+    pub coach: BTreeMap<String, String>,
 }
+
+/// The prefix of the coach's keys in `lfd.run`.
+pub const COACH_KEY: &str = "coach";
 
 impl RunMeta {
     /// The run metadata of a run of `model` by this build.
@@ -51,6 +59,7 @@ impl RunMeta {
             scenario_name: model.spec.name.clone(),
             model_digest_hex: hex(&model.digest),
             bincode_config: BINCODE_CONFIG_NAME.to_string(),
+            coach: BTreeMap::new(),
         }
     }
 
@@ -63,6 +72,9 @@ impl RunMeta {
         m.insert("scenario_name".into(), self.scenario_name.clone());
         m.insert("model_digest".into(), self.model_digest_hex.clone());
         m.insert("bincode_config".into(), self.bincode_config.clone());
+        for (k, v) in &self.coach {
+            m.insert(k.clone(), v.clone());
+        }
         m
     }
 
@@ -121,6 +133,11 @@ impl RunMeta {
             scenario_name: get("scenario_name")?.clone(),
             model_digest_hex: digest,
             bincode_config,
+            coach: map
+                .iter()
+                .filter(|(k, _)| k.starts_with(COACH_KEY))
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect(),
         })
     }
 }

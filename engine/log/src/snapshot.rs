@@ -40,6 +40,7 @@ struct StateRef<'a> {
     exec: &'a lfd_core::state::ExecState,
     learner: &'a lfd_core::state::LearnerState,
     finished: &'a Option<lfd_core::event::RunFinished>,
+    coach: &'a lfd_core::state::CoachState,
 }
 
 impl<'a> StateRef<'a> {
@@ -50,7 +51,7 @@ impl<'a> StateRef<'a> {
             } drop { frames } into DemoRef { frames: &[] })
         };
         lfd_core::carry!(state => State {
-            last_seq, phase, rng, inference, robot, objects, exec, learner, finished,
+            last_seq, phase, rng, inference, robot, objects, exec, learner, finished, coach,
         } map {
             sim_time_ns: *sim_time_ns, seed: *seed, demo: demo_ref(demo),
         } into StateRef)
@@ -92,6 +93,7 @@ pub(crate) fn decode(schema_version: u32, bytes: &[u8]) -> Result<(Snapshot, u32
         0..=3 => return crate::legacy::snapshot_v1_3(bytes).map(|s| (s, 0)),
         4 => return crate::legacy::snapshot_v4(bytes),
         5 => return crate::legacy::snapshot_v5(bytes),
+        6 => return crate::legacy::snapshot_v6(bytes),
         _ => {}
     }
     let v: V4 = decode_payload(bytes).map_err(|e| e.to_string())?;
@@ -185,5 +187,41 @@ mod tests {
         assert_eq!(snap.state, want);
         // Read as the current version the missing fields misalign everything after them.
         assert!(decode(lfd_core::SCHEMA_VERSION, &v5).is_err());
+    }
+
+    #[test]
+    fn a_version_6_snapshot_reads_with_no_advice() {
+        use lfd_core::event::{Advice, AdviceGiven, CoachSource, CoachVerdict, Strength};
+        let mut st = folded();
+        st.exec.seen_spilled_m3 = 2e-6;
+        let v6 = crate::legacy::encode_v6(1, 2, &st);
+        st.coach.advice.push(AdviceGiven {
+            attempt: 1,
+            source: CoachSource::Person,
+            advice: Advice::Verdict {
+                verdict: CoachVerdict::TooLight,
+                strength: Strength::ALot,
+            },
+        });
+        let (snap, missing) = decode(6, &v6).unwrap();
+        assert_eq!(missing as usize, st.demo.frames.len());
+        assert!(snap.state.coach.advice.is_empty());
+        assert_eq!(snap.state.exec.seen_spilled_m3, 2e-6);
+        let mut want = st.clone();
+        want.coach = Default::default();
+        want.demo.frames.clear();
+        assert_eq!(snap.state, want);
+        // Today's layout of the coached state round-trips, and is not version 6's.
+        let mut now = Vec::new();
+        encode(1, 2, &st, &mut now);
+        assert_eq!(
+            decode(lfd_core::SCHEMA_VERSION, &now)
+                .unwrap()
+                .0
+                .state
+                .coach,
+            st.coach
+        );
+        assert!(decode(6, &now).is_err() || decode(6, &now).unwrap().0.state != st);
     }
 }

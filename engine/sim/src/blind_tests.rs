@@ -64,6 +64,8 @@ fn poison(state: &State) -> State {
         exec,
         learner,
         finished: _,
+        // The coach's words are the robot's (a simulated coach's source of them is not).
+        coach: _,
     } = &mut s;
     // The world's streams (the sensors' and the demonstrator's noise) are the world's.
     rng.demo ^= 0x5a5a;

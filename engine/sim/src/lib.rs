@@ -1,4 +1,5 @@
 //! lfd-sim: the simulated world and the agent; `decide` proposes events, never writes State.
+pub mod coach;
 pub mod demo;
 pub mod dynamics;
 pub mod exec;
@@ -16,4 +17,4 @@ mod blind_tests;
 #[cfg(test)]
 mod layer_tests;
 
-pub use pipeline::{decide, run, RunError, Sim, SimError, MAX_EVENTS, TIP_LINK};
+pub use pipeline::{decide, run, run_coached, RunError, Sim, SimError, MAX_EVENTS, TIP_LINK};

@@ -32,6 +32,9 @@ pub struct Percepts<'s> {
     pub objects: Camera<'s>,
     pub exec: ExecRecord<'s>,
     pub learner: LearnerRecord<'s>,
+    /// What the coach said, attempt by attempt (the person's words reach the robot; the
+    /// world's truth a simulated coach judged from does not).
+    pub coach: &'s lfd_core::state::CoachState,
     /// The back door of the poison test's planted reads ([`plant`]): only in a test build.
     #[cfg(test)]
     truth: &'s State,
@@ -241,6 +244,7 @@ impl<'s> Percepts<'s> {
             exec,
             learner,
             finished: _,
+            coach,
         } = state;
         Percepts {
             sim_time_ns: *sim_time_ns,
@@ -258,6 +262,7 @@ impl<'s> Percepts<'s> {
                     all: &learner.attempts,
                 },
             },
+            coach,
             #[cfg(test)]
             truth: state,
         }

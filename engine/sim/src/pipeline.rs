@@ -200,6 +200,8 @@ pub enum RunError<E: std::error::Error + 'static> {
     Batch { seed: u64, what: String },
     #[error("{0}")]
     Sink(E),
+    #[error("{0}")]
+    Coach(#[from] crate::coach::CoachError),
 }
 
 /// An upper bound on the events of one run (every loop is bounded).
@@ -243,14 +245,43 @@ pub fn check_batch(batch: &[Proposed]) -> Result<(), String> {
 /// the State after the event; an event `reduce` rejects is never handed over). The sink writes the log; a failing sink stops the run. `state`
 /// must be at a batch boundary: the initial state, or the state after the last event of a
 /// batch (a resumed run starts from one, see [`check_batch`]).
-pub fn run<E, F>(sim: &Sim, state: &mut State, mut sink: F) -> Result<(), RunError<E>>
+pub fn run<E, F>(sim: &Sim, state: &mut State, sink: F) -> Result<(), RunError<E>>
+where
+    E: std::error::Error + 'static,
+    F: FnMut(&Envelope, &State) -> Result<(), E>,
+{
+    run_coached(sim, state, None, sink)
+}
+
+/// [`run`] with a coach: whenever one is due ([`crate::coach::due`]: an attempt's closing
+/// retract has ended and the coach has not been asked about it) the coach's `AdviceGiven` is
+/// the batch instead of `decide`'s, and the evaluation `decide` proposes next reads it. Without
+/// a coach this is [`run`], event for event.
+pub fn run_coached<E, F>(
+    sim: &Sim,
+    state: &mut State,
+    mut coach: Option<&mut dyn crate::coach::Coach>,
+    mut sink: F,
+) -> Result<(), RunError<E>>
 where
     E: std::error::Error + 'static,
     F: FnMut(&Envelope, &State) -> Result<(), E>,
 {
     let mut batch = Vec::with_capacity(16);
     while !state.finished() {
-        decide_into(sim, state, &mut batch)?;
+        let advice = match coach.as_deref_mut() {
+            Some(c) => crate::coach::ask(sim, state, c)?,
+            None => None,
+        };
+        if let Some(a) = advice {
+            batch.clear();
+            batch.push(Proposed {
+                sim_time_ns: state.sim_time_ns,
+                event: Event::AdviceGiven(a),
+            });
+        } else {
+            decide_into(sim, state, &mut batch)?;
+        }
         if batch.is_empty() {
             return Err(RunError::Stalled(state.phase));
         }

@@ -24,6 +24,9 @@ pub enum Stream {
     /// and field), so every draw is a pure function of the run seed and no position lives in
     /// State.
     Truth = 5,
+    /// The simulated coach's mistakes (`coach::Simulated`): counter-based, positioned by the
+    /// attempt judged (State holds it), one ChaCha block per attempt.
+    Coach = 6,
 }
 
 /// A stream positioned at a word.

@@ -37,6 +37,7 @@ fn choice_name(c: ActionChoice) -> &'static str {
         ActionChoice::ExploreRandom => "explore_random",
         ActionChoice::Fixed => "fixed",
         ActionChoice::Repeat => "repeat",
+        ActionChoice::Coached => "coached",
     }
 }
 

@@ -253,6 +253,17 @@ fn verify_v2(args: &Args, reader: &LogReader) -> anyhow::Result<String> {
     ))
 }
 
+/// Every `AdviceGiven` of the log, in order.
+fn logged_advice(reader: &LogReader) -> anyhow::Result<Vec<lfd_core::event::AdviceGiven>> {
+    let mut out = Vec::new();
+    for env in reader.events_from(0)? {
+        if let lfd_core::Event::AdviceGiven(a) = env?.event {
+            out.push(a);
+        }
+    }
+    Ok(out)
+}
+
 /// `--verify`: the lines it reports (without the `verify: ` prefix), or the first failure.
 fn verify(args: &Args, reader: &LogReader, model: &Model) -> anyhow::Result<Vec<String>> {
     let mut lines = Vec::new();
@@ -296,7 +307,16 @@ fn verify(args: &Args, reader: &LogReader, model: &Model) -> anyhow::Result<Vec<
         );
     }
     let sim = run::compile(&reader.sources(), Some(reader.run_meta().seed))?;
-    let (bytes, _) = run::simulate_to_bytes(&sim, &args.log.display().to_string())?;
+    // A coached run re-simulates from the advice its log holds: no coach is asked.
+    let advice = logged_advice(reader)?;
+    let mut logged = lfd_sim::coach::Logged::new(advice, None);
+    let coached = !reader.run_meta().coach.is_empty();
+    let coaching = run::Coaching {
+        coach: coached.then_some(&mut logged as &mut dyn lfd_sim::coach::Coach),
+        meta: reader.run_meta().coach.clone(),
+    };
+    let (bytes, _) =
+        run::simulate_to_bytes_coached(&sim, &args.log.display().to_string(), coaching)?;
     let file =
         std::fs::read(&args.log).with_context(|| format!("{}: reading", args.log.display()))?;
     if bytes != file {

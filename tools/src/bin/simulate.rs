@@ -47,6 +47,12 @@ struct Args {
     /// that ran.
     #[arg(long, conflicts_with = "resume")]
     method: Option<String>,
+    /// A coach who advises after every attempt (the paper's future work): script:FILE (a TOML
+    /// list of advice by attempt), tty (you, at the terminal) or sim[:ERROR] (a simulated coach
+    /// who judges from the world's truth and is wrong with probability ERROR). The log records
+    /// every advice on /coach; replay and --verify need no coach, --resume goes on with this one.
+    #[arg(long, conflicts_with = "resume", value_name = "SPEC")]
+    coach: Option<String>,
     /// Continue the killed run of this log from its last complete snapshot (with the log's
     /// own scenario, sources and seed) and replace it by the finished log, which equals an
     /// uninterrupted run's byte for byte. A complete log is left as it is.
@@ -125,16 +131,36 @@ fn run_cli(args: Args) -> anyhow::Result<ExitCode> {
     for w in sim.demo.warnings() {
         eprintln!("simulate: warning: {w}");
     }
+    let mut built = match &args.coach {
+        Some(spec) => Some(lfd_tools::coach::build(
+            &lfd_tools::coach::CoachSpec::parse(spec)?,
+            &sim,
+        )?),
+        None => None,
+    };
+    let trace = built.as_ref().and_then(|b| b.trace.clone());
+    let coaching = match built.as_mut() {
+        Some(b) => run::Coaching {
+            coach: Some(&mut *b.coach),
+            meta: b.meta.clone(),
+        },
+        None => run::Coaching::default(),
+    };
     let progress = Progress::new(&args);
     let started = std::time::Instant::now();
-    let state = run::simulate_to_file(&sim, &output, |env, st| progress.event(env, st))
-        .with_context(|| {
-            format!(
-                "simulating {} into {}",
-                scenario.display(),
-                output.display()
-            )
-        })?;
+    let state = run::simulate_to_file_coached(&sim, &output, coaching, |env, st| {
+        if let Some(t) = &trace {
+            t.observe(env, st);
+        }
+        progress.event(env, st)
+    })
+    .with_context(|| {
+        format!(
+            "simulating {} into {}",
+            scenario.display(),
+            output.display()
+        )
+    })?;
     let wall_s = started.elapsed().as_secs_f64();
     progress.done();
     if !args.quiet {

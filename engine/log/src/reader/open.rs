@@ -236,6 +236,7 @@ impl LogReader {
                 scenario_name: String::new(),
                 model_digest_hex: String::new(),
                 bincode_config: String::new(),
+                coach: BTreeMap::new(),
             },
             run_map: BTreeMap::new(),
             sources: empty_sources(),

@@ -132,6 +132,11 @@ impl DemoPlan {
         }
     }
 
+    /// The plan of a parsed recording named `path` (a partial demonstration's, `coach::partial`).
+    pub fn from_recording(path: String, rec: &RecordedDemo) -> DemoPlan {
+        Self::recorded(path, rec)
+    }
+
     fn recorded(path: String, rec: &RecordedDemo) -> DemoPlan {
         let frames: Vec<DemoFramePerceived> = rec
             .frames

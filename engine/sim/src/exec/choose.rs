@@ -95,6 +95,7 @@ pub(super) fn start_attempt(
         seed: p.seed,
         rng_explore_word_pos: p.rng_explore,
         oracle_window_n: oracle,
+        advice: &p.coach.advice,
         prior: learn::signature::Prior {
             run: &run,
             resistance_n: &resistance_n,

@@ -62,7 +62,13 @@ pub fn evaluate(
     let exec = &p.exec;
     let st = &exec.stroke;
     let goal_state = model.spec.task.goal_state.as_str();
-    let v = verdict(model, kn, p, attempt.vegetable);
+    let mut v = verdict(model, kn, p, attempt.vegetable);
+    // A coach's word on the attempt (issue 28): `not_peeled` overrules a goal the camera saw,
+    // and a performance verdict shapes the reward below (`learn::coached`).
+    let advice = p.coach.on(attempt.attempt).map(|a| &a.advice);
+    if learn::coached::overrules_goal(advice) {
+        v.goal_reached = false;
+    }
     let frac = |n: u32| {
         if st.ticks == 0 {
             0.0
@@ -90,7 +96,7 @@ pub fn evaluate(
         goal_reached: v.goal_reached,
         // The house records the world's truth in these two (`super::truth`).
         goal_reached_true: false,
-        reward: learn::reward(l, v.goal_reached),
+        reward: learn::reward(l, v.goal_reached) + learn::coached::shaping(advice),
         reason,
         peeled_fraction_gained: v.gain,
         mean_normal_force_n: st.mean_normal_n(),

@@ -37,6 +37,7 @@
 //! A scoop that spilled (too deep) bounds its force from above: the paper rule's and the eager
 //! rule's next new action is then halfway below it ([`new_force`]), not +0.3 N.
 
+pub mod coached;
 pub mod kmeans;
 pub mod signature;
 
@@ -178,6 +179,9 @@ pub struct ChoiceInput<'a> {
     /// `Method::Oracle` only: the individual's true (engagement, damage) force, N. The executor
     /// fills it for that method alone; every learner gets None.
     pub oracle_window_n: Option<(f64, f64)>,
+    /// What the coach said so far (empty without a coach): a directional verdict on the
+    /// cluster's last attempt sets this attempt's force ([`coached`]).
+    pub advice: &'a [lfd_core::event::AdviceGiven],
 }
 
 /// The learner's choice of an attempt's action.
@@ -266,6 +270,21 @@ pub fn choose(input: &ChoiceInput<'_>) -> Result<Choice, LearnError> {
         rng_explore_word_pos: rng.word_pos(),
     };
     let first_on_vegetable = input.history.is_empty();
+    let learns = !matches!(spec.method, Method::Fixed | Method::Oracle);
+    if let Some(f) = coached::coached_force(input.advice, input.cluster_history, spec.force_step_n)
+        .filter(|f| learns && f.is_finite() && *f > 0.0)
+    {
+        return Ok(
+            match table
+                .actions
+                .iter()
+                .position(|x| (x.target_force_n - f).abs() < 1e-9)
+            {
+                Some(a) => pick(a as u32, ActionChoice::Coached, &rng),
+                None => add(f, ActionChoice::Coached, &rng),
+            },
+        );
+    }
     Ok(match spec.method {
         Method::Fixed => pick(0, ActionChoice::Fixed, &rng),
         Method::EpsilonGreedy => {

@@ -141,6 +141,7 @@ impl<W: std::io::Write + std::io::Seek> FoxgloveWriter<'_, W> {
                 q.cluster, q.state, q.action, q.q_old, q.q_new, q.reward
             )),
             Event::RunFinished(r) => warn_unless(r.success, format!("run finished: {}", r.summary)),
+            Event::AdviceGiven(a) => info(crate::summary::advice_line(a)),
             Event::DemoFramePerceived(_)
             | Event::WorldStepped(_)
             | Event::WrenchSampled(_)
