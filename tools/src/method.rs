@@ -15,14 +15,21 @@ pub struct MethodRun {
     pub token: String,
     pub method: Method,
     pub fixed_force_n: Option<f64>,
+    /// `METHOD+coach` (`seeds --coach SPEC`): the method with a coach's advice (issue 28).
+    pub coached: bool,
 }
 
 impl MethodRun {
     /// The label of the table's rows: `paper`, `fixed (1.5 N)`.
     pub fn label(&self) -> String {
-        match self.fixed_force_n {
+        let base = match self.fixed_force_n {
             Some(f) => format!("{} ({f} N)", method_name(self.method)),
             None => method_name(self.method).to_string(),
+        };
+        if self.coached {
+            format!("{base}+coach")
+        } else {
+            base
         }
     }
 }
@@ -30,6 +37,17 @@ impl MethodRun {
 /// Parses one token of `--methods` / `--method`.
 pub fn parse_method_run(s: &str) -> anyhow::Result<MethodRun> {
     let s = s.trim();
+    if let Some(base) = s.strip_suffix("+coach") {
+        let m = parse_method_run(base)?;
+        if m.coached {
+            bail!("method `{s}`: `+coach` twice");
+        }
+        return Ok(MethodRun {
+            token: s.to_string(),
+            coached: true,
+            ..m
+        });
+    }
     if let Some(force) = s.strip_prefix("fixed@") {
         let f: f64 = force
             .parse()
@@ -41,12 +59,14 @@ pub fn parse_method_run(s: &str) -> anyhow::Result<MethodRun> {
             token: s.to_string(),
             method: Method::Fixed,
             fixed_force_n: Some(f),
+            coached: false,
         });
     }
     Ok(MethodRun {
         token: s.to_string(),
         method: parse_method(s)?,
         fixed_force_n: None,
+        coached: false,
     })
 }
 
@@ -96,6 +116,12 @@ pub fn method_name(m: Method) -> &'static str {
 /// attaches the scenario the run really used; comments are not kept.
 pub fn apply_to_sources(sources: &mut Sources, method: &MethodRun) -> anyhow::Result<()> {
     let path = sources.scenario.path.clone();
+    if method.coached {
+        bail!(
+            "method `{}`: a run's coach is `--coach SPEC`, not part of its method",
+            method.token
+        );
+    }
     let mut doc: toml::Table = toml::from_str(&sources.scenario.text)
         .with_context(|| format!("{path}: not a TOML scenario"))?;
     let learning = doc
@@ -133,5 +159,10 @@ mod tests {
         assert!(parse_method_run("greedy").is_err());
         assert!(parse_method_list("paper,fixed,paper").is_err());
         assert_eq!(parse_method_list("paper,fixed@2").unwrap().len(), 2);
+        let c = parse_method_run("signature+coach").unwrap();
+        assert!(c.coached && c.method == Method::Signature);
+        assert_eq!(c.label(), "signature+coach");
+        assert!(parse_method_run("paper+coach+coach").is_err());
+        assert!(parse_method_list("paper,paper+coach").is_ok());
     }
 }

@@ -52,6 +52,8 @@ pub struct TableInput<'a> {
     pub by_method: &'a [(MethodRun, Vec<RunOutcome>)],
     /// The runs that did not; any makes the table INCOMPLETE, in its header and its footnote.
     pub failed: &'a [FailedRun],
+    /// The coach of the `+coach` rows (`seeds --coach`), named in the header.
+    pub coach: Option<&'a str>,
 }
 
 /// The extractors of the table's metric columns, in column order.
@@ -121,6 +123,9 @@ fn header(t: &TableInput) -> String {
             or_scenario(alpha),
             or_scenario(epsilon)
         );
+    }
+    if let Some(c) = t.coach {
+        let _ = write!(header, "; the +coach rows coached by --coach {c}");
     }
     if !t.failed.is_empty() {
         let total = t.by_method.len() * t.seeds as usize;
@@ -322,6 +327,7 @@ mod tests {
             seeds,
             first_seed: 1,
             overrides: Overrides::default(),
+            coach: None,
             by_method,
             failed,
         }

@@ -51,6 +51,7 @@ use clap::Parser;
 use lfd_core::event::Event;
 use lfd_core::{Model, Sources, State};
 use lfd_sim::Sim;
+use lfd_tools::coach::CoachSpec;
 use lfd_tools::method::{parse_method_list, MethodRun};
 use lfd_tools::seeds_outcome::{outcome_document, AttemptVerdict, RunOutcome, Verdicts};
 use lfd_tools::seeds_table::{self, FailedRun, Overrides, TableInput};
@@ -94,6 +95,11 @@ struct Args {
     /// Override the scenario's exploration rate ε for every method (the sensitivity table).
     #[arg(long, conflicts_with = "from_runs")]
     epsilon: Option<f64>,
+    /// The coach of the `METHOD+coach` methods (issue 28): sim[:ERROR] (a simulated coach who
+    /// judges from the world's truth, wrong with probability ERROR) or script:FILE. The terminal
+    /// coach is simulate's: seeds runs many runs at once.
+    #[arg(long, value_name = "SPEC", conflicts_with = "from_runs")]
+    coach: Option<String>,
     /// Print the force window of every produce class over this many drawn individuals and exit.
     #[arg(long, conflicts_with_all = ["from_runs", "csv", "json"])]
     windows: Option<u32>,
@@ -108,6 +114,7 @@ fn run_one(
     method: &MethodRun,
     over: Overrides,
     seed: u64,
+    coach: Option<&CoachSpec>,
 ) -> anyhow::Result<RunVerdicts> {
     let mut model = Model::compile(sources, Some(seed))?;
     model.spec.learning.method = method.method;
@@ -123,7 +130,14 @@ fn run_one(
     let sim = Sim::compile(model)?;
     let mut state = State::initial(&sim.model);
     let mut attempts: Vec<AttemptVerdict> = Vec::new();
-    lfd_sim::run::<std::convert::Infallible, _>(&sim, &mut state, |env, _| {
+    let mut built = match coach.filter(|_| method.coached) {
+        Some(spec) => Some(lfd_tools::coach::build(spec, &sim)?),
+        None => None,
+    };
+    let coach = built
+        .as_mut()
+        .map(|b| &mut *b.coach as &mut dyn lfd_sim::coach::Coach);
+    lfd_sim::run_coached::<std::convert::Infallible, _>(&sim, &mut state, coach, |env, _| {
         match &env.event {
             Event::AttemptStarted(a) => attempts.push(AttemptVerdict {
                 slot: a.slot,
@@ -168,6 +182,7 @@ fn run_in_memory(
     methods: &[MethodRun],
 ) -> anyhow::Result<Vec<RunVerdicts>> {
     let jobs = jobs(methods, args);
+    let coach = coach_of(args, methods)?;
     let threads = args
         .threads
         .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
@@ -182,7 +197,7 @@ fn run_in_memory(
                 let Some(&(m, seed)) = jobs.get(i) else {
                     break;
                 };
-                let r = run_one(sources, &methods[m], overrides(args), seed);
+                let r = run_one(sources, &methods[m], overrides(args), seed, coach.as_ref());
                 if let Ok(mut guard) = results.lock() {
                     guard[i] = Some(r);
                 }
@@ -198,6 +213,27 @@ fn run_in_memory(
             r.ok_or_else(|| anyhow::anyhow!("a run did not report (a worker thread panicked)"))?
         })
         .collect()
+}
+
+/// The coach of the coached methods: required by them, refused without them.
+fn coach_of(args: &Args, methods: &[MethodRun]) -> anyhow::Result<Option<CoachSpec>> {
+    let coached = methods.iter().find(|m| m.coached);
+    match (&args.coach, coached) {
+        (None, Some(m)) => bail!(
+            "method `{}` needs a coach: --coach sim:ERROR (e.g. sim:0.1) or script:FILE",
+            m.token
+        ),
+        (Some(c), None) => {
+            bail!("--coach {c}: no method is coached (name them METHOD+coach, e.g. paper+coach)")
+        }
+        (None, None) => Ok(None),
+        (Some(c), Some(_)) => match CoachSpec::parse(c)? {
+            CoachSpec::Tty => {
+                bail!("--coach tty: seeds runs many runs at once; the terminal coach is simulate's")
+            }
+            spec => Ok(Some(spec)),
+        },
+    }
 }
 
 fn overrides(args: &Args) -> Overrides {
@@ -313,6 +349,7 @@ fn run(args: Args) -> anyhow::Result<ExitCode> {
             overrides: overrides(&args),
             by_method: &by_method,
             failed: &failed,
+            coach: args.coach.as_deref(),
         })
     );
     if let Some(path) = &args.csv {

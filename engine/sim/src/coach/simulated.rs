@@ -1,7 +1,8 @@
 //! The simulated coach (`--coach sim[:ERROR]`): a person who watches the vegetable and judges
 //! each attempt from the world's truth — gouged (`too_hard`), peeled (`good`), not peeled with
 //! a force below the individual's engagement force (`too_light`) or for another reason
-//! (`not_peeled`) — and who is wrong with probability ERROR (then one of the other verdicts,
+//! (`not_peeled`; also when the arm never brought the tool to its stroke) — and who is wrong
+//! with probability ERROR (then one of the other verdicts,
 //! uniformly, without a strength). For a task that is an amount (a scoop), material on the
 //! table is `too_hard` and too little in the cup `too_light`. It reads the truth because a
 //! coach is the house's; only its verdict reaches the robot.
@@ -48,6 +49,17 @@ impl Simulated {
         }
         if e.goal_reached_true {
             return (CoachVerdict::Good, Strength::Unsaid);
+        }
+        // An arm that never brought the tool to its stroke (a skill failed on the way, or the
+        // contact dropped out) tells nothing about the force: the coach sees it not peel.
+        use lfd_core::types::FailureReason::{
+            ContactLost, GraspFailed, ObjectNotFound, TrajectoryFailed,
+        };
+        if matches!(
+            e.reason,
+            Some(TrajectoryFailed | GraspFailed | ObjectNotFound | ContactLost)
+        ) {
+            return (CoachVerdict::NotPeeled, Strength::Unsaid);
         }
         match individual {
             Some(i) if force < i.engage_force_n => (

@@ -8,14 +8,15 @@
 //!   (+2 / −5) plus [`GOOD_REWARD`] for `good` or [`UNEVEN_REWARD`] for `uneven`, scaled by the
 //!   strength (a little ½, unsaid 1, a lot 1½: [`shaping`]). The shaping never flips the sign
 //!   of the base, so what the paper's rule reads from Q (penalised or not) stays the robot's.
-//! - **A directional verdict** moves the force of the cluster's next attempt ([`coached_force`]),
-//!   whichever vegetable it is on: `too_light` to above the strongest force the cluster's
-//!   attempts failed with short of damage (one `force_step_n`; a little ½, a lot 2), `too_hard`
-//!   to below the gentlest force the coach called too hard or the robot saw damage with:
-//!   between it and the strongest lighter failure (halfway; a little ¾ of the way up, a lot ¼).
-//!   A `too_light` that would reach a force already called too hard goes halfway instead. The
-//!   attempt's choice is `ActionChoice::Coached`; the action is the set's own when one has that
-//!   force, else a new one. No exploration draw is made.
+//! - **A directional verdict** bounds the force of the cluster's next attempt, whichever
+//!   vegetable it is on ([`steer`]): the method chooses as it would, and the coach's direction
+//!   overrules a choice that does not go far enough its way. `too_light`: at least one
+//!   `force_step_n` (a little ½, a lot 2) above the strongest force the cluster failed with
+//!   short of damage, and below the gentlest force called too hard or seen damaging (halfway to
+//!   it when the step would reach it). `too_hard`: at most between that gentlest force and the
+//!   strongest lighter failure (halfway; a little ¾ of the way up, a lot ¼). An overruled
+//!   attempt's choice is `ActionChoice::Coached`; its action is the set's own when one has that
+//!   force, else a new one.
 //! - **A partial demonstration** replaces the demonstrated stroke's trajectory (the reducer
 //!   folds it into the policy's `move_with_contact` segment; `coach::partial` infers it).
 //!
@@ -76,10 +77,12 @@ fn verdict_on(advice: &[AdviceGiven], attempt: u32) -> Option<(CoachVerdict, Str
         })
 }
 
-/// The force the coach's directional verdict on the cluster's last attempt asks for; None
-/// when that attempt got no directional verdict. `cluster_history` is every evaluated attempt
-/// on the cluster, oldest first; `step_n` the learner's `force_step_n`.
-pub fn coached_force(
+/// The force the coach's directional verdict on the cluster's last attempt makes of the
+/// method's choice `method_force_n`: None when that attempt got no directional verdict or the
+/// choice already goes the way the coach said. `cluster_history` is every evaluated attempt on
+/// the cluster, oldest first; `step_n` the learner's `force_step_n`.
+pub fn steer(
+    method_force_n: f64,
     advice: &[AdviceGiven],
     cluster_history: &[SelfEvaluation],
     step_n: f64,
@@ -96,7 +99,7 @@ pub fn coached_force(
         .filter(|h| too_hard(h))
         .map(|h| h.target_force_n)
         .fold(f64::INFINITY, f64::min);
-    // The strongest force that failed short of damage below the ceiling.
+    // The strongest force that failed short of damage below `below`.
     let floor = |below: f64| {
         cluster_history
             .iter()
@@ -104,7 +107,7 @@ pub fn coached_force(
             .map(|h| h.target_force_n)
             .fold(0.0, f64::max)
     };
-    match verdict {
+    let f = match verdict {
         CoachVerdict::TooLight => {
             let steps = match strength {
                 Strength::ALittle => 0.5,
@@ -112,12 +115,13 @@ pub fn coached_force(
                 Strength::ALot => 2.0,
             };
             let lo = floor(f64::INFINITY).max(last.target_force_n);
-            let up = lo + steps * step_n;
-            Some(if up < ceiling {
-                up
+            let at_least = lo + steps * step_n;
+            let f = method_force_n.max(at_least);
+            if f < ceiling {
+                f
             } else {
                 0.5 * (lo.min(ceiling) + ceiling)
-            })
+            }
         }
         CoachVerdict::TooHard => {
             let hi = ceiling.min(last.target_force_n);
@@ -127,10 +131,11 @@ pub fn coached_force(
                 Strength::ALot => 0.25,
             };
             let lo = floor(hi);
-            Some(lo + w * (hi - lo))
+            method_force_n.min(lo + w * (hi - lo))
         }
-        _ => None,
-    }
+        _ => return None,
+    };
+    ((f - method_force_n).abs() > 1e-9).then_some(f)
 }
 
 #[cfg(test)]
@@ -176,10 +181,14 @@ mod tests {
     fn too_light_goes_above_the_strongest_failure() {
         let h = [eval(1, 0.5, false, false), eval(2, 0.8, false, false)];
         let a = [said(2, CoachVerdict::TooLight, Strength::ALot)];
-        let f = coached_force(&a, &h, 0.3).unwrap();
+        // The paper rule's +0.3 N is not far enough for "a lot".
+        let f = steer(1.1, &a, &h, 0.3).unwrap();
         assert!((f - 1.4).abs() < 1e-12, "{f}");
+        // A method that goes up by more than the coach asks is left alone; one that goes down
+        // is brought up.
         let a = [said(2, CoachVerdict::TooLight, Strength::ALittle)];
-        assert!((coached_force(&a, &h, 0.3).unwrap() - 0.95).abs() < 1e-12);
+        assert_eq!(steer(1.1, &a, &h, 0.3), None);
+        assert!((steer(0.6, &a, &h, 0.3).unwrap() - 0.95).abs() < 1e-12);
     }
 
     #[test]
@@ -187,35 +196,30 @@ mod tests {
         let h = [eval(1, 1.2, false, true), eval(2, 0.6, false, false)];
         let a = [said(2, CoachVerdict::TooLight, Strength::ALot)];
         // 0.6 + 0.6 reaches the 1.2 N that damaged: halfway between instead.
-        assert!((coached_force(&a, &h, 0.3).unwrap() - 0.9).abs() < 1e-12);
+        assert_eq!(steer(0.9, &a, &h, 0.3), None);
+        assert!((steer(1.3, &a, &h, 0.3).unwrap() - 0.9).abs() < 1e-12);
     }
 
     #[test]
     fn too_hard_goes_between_the_lighter_failure_and_it() {
         let h = [eval(1, 0.5, false, false), eval(2, 1.5, false, true)];
         let a = [said(2, CoachVerdict::TooHard, Strength::Unsaid)];
-        assert!((coached_force(&a, &h, 0.3).unwrap() - 1.0).abs() < 1e-12);
+        assert!((steer(1.8, &a, &h, 0.3).unwrap() - 1.0).abs() < 1e-12);
         let a = [said(2, CoachVerdict::TooHard, Strength::ALot)];
-        assert!((coached_force(&a, &h, 0.3).unwrap() - 0.75).abs() < 1e-12);
+        assert!((steer(1.8, &a, &h, 0.3).unwrap() - 0.75).abs() < 1e-12);
+        // A method that already goes below is left alone.
+        assert_eq!(steer(0.6, &a, &h, 0.3), None);
     }
 
     #[test]
     fn other_verdicts_and_older_advice_leave_the_force_to_the_method() {
         let h = [eval(1, 0.5, false, false), eval(2, 0.8, false, false)];
-        assert_eq!(
-            coached_force(
-                &[said(2, CoachVerdict::NotPeeled, Strength::Unsaid)],
-                &h,
-                0.3
-            ),
-            None
-        );
+        let not_peeled = [said(2, CoachVerdict::NotPeeled, Strength::Unsaid)];
+        assert_eq!(steer(0.2, &not_peeled, &h, 0.3), None);
         // Advice on attempt 1 does not steer the attempt after attempt 2.
-        assert_eq!(
-            coached_force(&[said(1, CoachVerdict::TooLight, Strength::ALot)], &h, 0.3),
-            None
-        );
-        assert_eq!(coached_force(&[], &h, 0.3), None);
+        let older = [said(1, CoachVerdict::TooLight, Strength::ALot)];
+        assert_eq!(steer(0.2, &older, &h, 0.3), None);
+        assert_eq!(steer(0.2, &[], &h, 0.3), None);
     }
 
     #[test]

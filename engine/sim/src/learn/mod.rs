@@ -270,22 +270,43 @@ pub fn choose(input: &ChoiceInput<'_>) -> Result<Choice, LearnError> {
         rng_explore_word_pos: rng.word_pos(),
     };
     let first_on_vegetable = input.history.is_empty();
+    let by_method = choose_by_method(input, &mut rng, pick, add, first_on_vegetable);
+    // The coach's direction bounds the method's choice ([`coached`]); a method that learns
+    // nothing (fixed, the oracle) is not steered.
     let learns = !matches!(spec.method, Method::Fixed | Method::Oracle);
-    if let Some(f) = coached::coached_force(input.advice, input.cluster_history, spec.force_step_n)
-        .filter(|f| learns && f.is_finite() && *f > 0.0)
-    {
-        return Ok(
-            match table
-                .actions
-                .iter()
-                .position(|x| (x.target_force_n - f).abs() < 1e-9)
-            {
-                Some(a) => pick(a as u32, ActionChoice::Coached, &rng),
-                None => add(f, ActionChoice::Coached, &rng),
-            },
-        );
-    }
-    Ok(match spec.method {
+    let steered = coached::steer(
+        by_method.target_force_n,
+        input.advice,
+        input.cluster_history,
+        spec.force_step_n,
+    )
+    .filter(|f| learns && f.is_finite() && *f > 0.0);
+    let Some(f) = steered else {
+        return Ok(by_method);
+    };
+    Ok(
+        match table
+            .actions
+            .iter()
+            .position(|x| (x.target_force_n - f).abs() < 1e-9)
+        {
+            Some(a) => pick(a as u32, ActionChoice::Coached, &rng),
+            None => add(f, ActionChoice::Coached, &rng),
+        },
+    )
+}
+
+/// The method's own choice (every method's rule, before any coach).
+fn choose_by_method(
+    input: &ChoiceInput<'_>,
+    rng: &mut StreamRng,
+    pick: impl Fn(u32, ActionChoice, &StreamRng) -> Choice,
+    add: impl Fn(f64, ActionChoice, &StreamRng) -> Choice,
+    first_on_vegetable: bool,
+) -> Choice {
+    let ChoiceInput { spec, table, s, .. } = *input;
+    let n = table.actions.len() as u32;
+    match spec.method {
         Method::Fixed => pick(0, ActionChoice::Fixed, &rng),
         Method::EpsilonGreedy => {
             if rng.chance(spec.epsilon) {
@@ -368,10 +389,10 @@ pub fn choose(input: &ChoiceInput<'_>) -> Result<Choice, LearnError> {
                     };
                     pick(a, c, &rng)
                 }
-                signature::SignatureChoice::New(f) => add(f, ActionChoice::ExploreNew, &rng),
+                signature::SignatureChoice::New(f) => add(f, ActionChoice::ExploreNew, rng),
             }
         }
-    })
+    }
 }
 
 #[cfg(test)]
