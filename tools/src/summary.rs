@@ -231,6 +231,28 @@ pub fn attempts(model: &Model, state: &State, out: &mut String) {
             a.reward
         );
     }
+    advice(state, out);
+}
+
+/// What the coach said so far (nothing for a run without a coach).
+fn advice(state: &State, out: &mut String) {
+    let given = &state.coach.advice;
+    if given.is_empty() {
+        return;
+    }
+    let said = given
+        .iter()
+        .filter(|a| !matches!(a.advice, lfd_core::event::Advice::Nothing))
+        .count();
+    let _ = writeln!(
+        out,
+        "coach: advice on {said} of {} attempts asked ({})",
+        given.len(),
+        given[0].source.describe()
+    );
+    for a in given.iter().filter(|a| a.advice != lfd_core::event::Advice::Nothing) {
+        let _ = writeln!(out, "  attempt {:>3}: {}", a.attempt, a.advice.describe());
+    }
 }
 
 fn action_force(state: &State, action: u32, vegetable: u16) -> Option<f64> {

@@ -226,6 +226,7 @@ impl Collector<'_> {
                     skills: Vec::new(),
                     camera: CameraView::default(),
                     contents: None,
+                    advice: None,
                 });
                 self.current = Some(self.out.attempts.len() - 1);
                 self.contact_t0_ns = None;
@@ -387,6 +388,11 @@ impl Collector<'_> {
                 }
                 _ => {}
             },
+            Event::AdviceGiven(g) if g.advice != lfd_core::event::Advice::Nothing => {
+                if let Some(row) = self.out.attempts.iter_mut().find(|r| r.attempt == g.attempt) {
+                    row.advice = Some(crate::summary::advice_line(g));
+                }
+            }
             Event::AttemptEvaluated(a) => {
                 let idx = self.current.take();
                 self.skill = None;

@@ -226,6 +226,9 @@ pub struct AttemptRow {
     pub camera: CameraView,
     /// Granular contents during the attempt (a scene with contents: the scoop); None otherwise.
     pub contents: Option<ContentsRow>,
+    /// What the coach said about the attempt and who said it (a coached run; absent otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub advice: Option<String>,
 }
 
 /// What the granular contents did in an attempt (m³, m; the world's truth unless named seen).

@@ -98,6 +98,7 @@ pub fn table(a: &Analysis) -> String {
             let _ = writeln!(out, "  {note}");
         }
     }
+    coach_lines(a, &mut out);
     camera_vs_truth(&mut out, a);
     world_vs_database(&mut out, a);
     let _ = writeln!(out, "{}s:", a.object_noun);
@@ -303,6 +304,25 @@ fn contents_note(r: &AttemptRow) -> Option<String> {
     ))
 }
 
+/// Each advice of a coached run beside the attempt it judged and the cluster's next attempt.
+fn coach_lines(a: &Analysis, out: &mut String) {
+    for r in a.attempts.iter().filter(|r| r.advice.is_some()) {
+        let next = a
+            .attempts
+            .iter()
+            .find(|n| n.attempt > r.attempt && n.cluster == r.cluster)
+            .map_or(String::new(), |n| {
+                format!(
+                    " → attempt {} at {} ({})",
+                    n.attempt,
+                    target_text(n),
+                    n.choice
+                )
+            });
+        let _ = writeln!(out, "  {}{next}", r.advice.as_deref().unwrap_or_default());
+    }
+}
+
 /// The engaged fraction under which a stroke that missed its goal is `too_little_force`.
 const ENGAGED_ENOUGH: f64 = 0.95;
 
@@ -366,6 +386,9 @@ pub fn attempt(a: &Analysis, r: &AttemptRow) -> String {
         r.reward.map_or("-".to_string(), |x| format!("{x:+.1}")),
         q_text(r)
     );
+    if let Some(advice) = &r.advice {
+        let _ = writeln!(out, "  {advice}");
+    }
     let _ = writeln!(out, "skills:");
     for s in &r.skills {
         let _ = writeln!(
