@@ -2,6 +2,7 @@
 mod analyze;
 mod bad_input;
 mod baselines;
+mod coach;
 mod contents;
 mod csv_edit;
 mod determinism;

@@ -250,7 +250,10 @@ fn advice(state: &State, out: &mut String) {
         given.len(),
         given[0].source.describe()
     );
-    for a in given.iter().filter(|a| a.advice != lfd_core::event::Advice::Nothing) {
+    for a in given
+        .iter()
+        .filter(|a| a.advice != lfd_core::event::Advice::Nothing)
+    {
         let _ = writeln!(out, "  attempt {:>3}: {}", a.attempt, a.advice.describe());
     }
 }

@@ -443,7 +443,11 @@ impl Resume {
     /// log's seed) writes the log's run, re-records the killed run's events up to the
     /// continuation point into [`Resume::temp_path`], and returns the State to go on from.
     pub fn begin(self, model: &Model) -> Result<Continuation, ResumeError> {
-        let this = RunMeta::of_model(model);
+        // The coach is the log's own: the continuation is asked by it (`lfd_tools::coach`).
+        let this = RunMeta {
+            coach: self.run.coach.clone(),
+            ..RunMeta::of_model(model)
+        };
         if this != self.run {
             let show = |m: &RunMeta| {
                 format!(

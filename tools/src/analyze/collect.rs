@@ -389,7 +389,12 @@ impl Collector<'_> {
                 _ => {}
             },
             Event::AdviceGiven(g) if g.advice != lfd_core::event::Advice::Nothing => {
-                if let Some(row) = self.out.attempts.iter_mut().find(|r| r.attempt == g.attempt) {
+                if let Some(row) = self
+                    .out
+                    .attempts
+                    .iter_mut()
+                    .find(|r| r.attempt == g.attempt)
+                {
                     row.advice = Some(crate::summary::advice_line(g));
                 }
             }

@@ -53,14 +53,23 @@ impl CoachSpec {
         bail!("--coach `{s}`: expected script:FILE, tty, sim or sim:ERROR (e.g. sim:0.1)")
     }
 
-    /// The spec as `lfd.run` records it.
+    /// The spec as `lfd.run` records it. A script is named by its file name, so a log does not
+    /// depend on where the script was when the run was made (same seed, same bytes).
     pub fn to_text(&self) -> String {
         match self {
-            CoachSpec::Script(p) => format!("script:{}", p.display()),
+            CoachSpec::Script(p) => format!("script:{}", script_name(p)),
             CoachSpec::Tty => "tty".into(),
             CoachSpec::Sim { error } => format!("sim:{error}"),
         }
     }
+}
+
+/// A script's name in the log: its file name.
+pub fn script_name(path: &Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }
 
 /// The `lfd.run` keys of a coach (`coach`, and a script's texts under `coach.file.<name>`).
@@ -138,7 +147,7 @@ pub fn from_meta(
         .collect();
     Ok(Some(match spec {
         CoachSpec::Script(path) => {
-            let name = path.display().to_string();
+            let name = script_name(&path);
             Box::new(
                 script::Script::from_texts(&name, &files, sim).with_context(|| {
                     format!("{}: the coach script its lfd.run holds", log.display())

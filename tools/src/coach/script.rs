@@ -63,12 +63,13 @@ impl Script {
     /// Reads the script at `path` and the recordings it names (relative to its folder); returns
     /// it and every text read, by the name the log keeps them under.
     pub fn load(path: &Path, sim: &Sim) -> anyhow::Result<(Script, BTreeMap<String, String>)> {
-        let name = path.display().to_string();
+        let shown = path.display().to_string();
         let text = std::fs::read_to_string(path)
-            .with_context(|| format!("{name}: cannot read the coach script"))?;
+            .with_context(|| format!("{shown}: cannot read the coach script"))?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let mut files = BTreeMap::new();
-        let script = Self::parse(&name, &text, sim, |csv| {
+        // Errors name the file as the user typed it; the log names it by its file name.
+        let mut script = Self::parse(&shown, &text, sim, |csv| {
             let p = dir.join(csv);
             let t = std::fs::read_to_string(&p).with_context(|| {
                 format!("{}: cannot read the partial demonstration", p.display())
@@ -76,7 +77,8 @@ impl Script {
             files.insert(csv.to_string(), t.clone());
             Ok(t)
         })?;
-        files.insert(name, text);
+        script.name = super::script_name(path);
+        files.insert(script.name.clone(), text);
         Ok((script, files))
     }
 

@@ -30,12 +30,46 @@ pub enum PartialError {
     NoStroke { path: String, found: String },
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn resampling_keeps_the_ends_and_the_duration() {
+        let xs: Vec<Vec3> = (0..61).map(|i| [i as f64 / 60.0, 0.0, 1.0]).collect();
+        let ys = resample(&xs, 60.0, 30.0);
+        assert_eq!(ys.len(), 31);
+        assert_eq!(ys[0], xs[0]);
+        assert!((ys[30][0] - 1.0).abs() < 1e-12);
+        assert!((ys[15][0] - 0.5).abs() < 1e-12);
+        assert_eq!(resample(&xs, 30.0, 30.0), xs);
+    }
+}
+
 /// What the inference made of a partial demonstration.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PartialStroke {
     pub frames: u32,
     /// The `move_with_contact` segment's Xᵢ (hand relative to the object's centroid).
     pub relative_trajectory_m: Vec<Vec3>,
+}
+
+/// `xs` sampled at `from_hz`, linearly interpolated at `to_hz` over the same duration.
+pub fn resample(xs: &[Vec3], from_hz: f64, to_hz: f64) -> Vec<Vec3> {
+    let valid = from_hz > 0.0 && to_hz > 0.0 && from_hz.is_finite() && to_hz.is_finite();
+    if xs.len() < 2 || !valid || from_hz == to_hz {
+        return xs.to_vec();
+    }
+    let duration_s = (xs.len() - 1) as f64 / from_hz;
+    let n = (duration_s * to_hz).round() as usize + 1;
+    (0..n)
+        .map(|k| {
+            let u = (k as f64 / to_hz * from_hz).min((xs.len() - 1) as f64);
+            let i = (u.floor() as usize).min(xs.len() - 2);
+            let w = u - i as f64;
+            core::array::from_fn(|d| xs[i][d] + w * (xs[i + 1][d] - xs[i][d]))
+        })
+        .collect()
 }
 
 /// Infers the stroke of the recording `text` (named `path` in errors) for `sim`'s scene.
@@ -54,10 +88,13 @@ pub fn infer_stroke(sim: &Sim, path: &str, text: &str) -> Result<PartialStroke, 
         .iter()
         .filter(|s| s.skill == Skill::MoveWithContact)
         .max_by_key(|s| s.relative_trajectory_m.len());
+    // The skills play a segment's samples at the demonstration's frame rate: a recording of
+    // another rate is resampled to it.
+    let to_hz = sim.demo.started().rate_hz;
     match stroke {
         Some(s) => Ok(PartialStroke {
             frames: demo.frame_count,
-            relative_trajectory_m: s.relative_trajectory_m.clone(),
+            relative_trajectory_m: resample(&s.relative_trajectory_m, demo.rate_hz, to_hz),
         }),
         None => Err(PartialError::NoStroke {
             path: path.to_string(),
