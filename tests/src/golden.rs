@@ -113,6 +113,15 @@ fn describe(model: &Model, label: &str, s: &State, out: &mut String) {
         s.rng.demo, s.rng.sensor, s.rng.explore
     );
     describe_inference(model, s, out);
+    for a in &s.coach.advice {
+        let _ = writeln!(
+            out,
+            "coach: attempt {} ({}): {}",
+            a.attempt,
+            a.source.describe(),
+            a.advice.describe()
+        );
+    }
     let r = &s.robot;
     let _ = writeln!(
         out,
@@ -258,12 +267,30 @@ fn describe_learner(s: &State, out: &mut String) {
 /// Records `scenario` (a path under `scenarios/`), replays each marker from the log and
 /// returns the golden text.
 fn golden_text(scenario: &str) -> String {
+    golden_text_coached(scenario, None)
+}
+
+/// [`golden_text`] of a run coached by the script `coach` (a file of `scenarios/coach/`).
+fn golden_text_coached(scenario: &str, coach: Option<&str>) -> String {
     // Loaded by an absolute path: the digest and the log name the sources relative to the
     // scenario (`Sources::named`), so where the repository is checked out does not matter.
     let sources = lfd_tests::sources(scenario);
     let model = Model::compile(&sources, None).unwrap_or_else(|e| panic!("{scenario}: {e}"));
     let sim = lfd_sim::Sim::compile(model).unwrap_or_else(|e| panic!("{scenario}: {e}"));
-    let (bytes, live_end) = lfd_tools::run::simulate_to_bytes(&sim, scenario).unwrap();
+    let mut script = coach.map(|c| {
+        let path = lfd_tests::repo_root().join("scenarios/coach").join(c);
+        let spec = lfd_tools::coach::CoachSpec::Script(path);
+        lfd_tools::coach::build(&spec, &sim).unwrap_or_else(|e| panic!("{c}: {e:#}"))
+    });
+    let coaching = match script.as_mut() {
+        Some(b) => lfd_tools::run::Coaching {
+            coach: Some(&mut *b.coach),
+            meta: b.meta.clone(),
+        },
+        None => lfd_tools::run::Coaching::default(),
+    };
+    let (bytes, live_end) =
+        lfd_tools::run::simulate_to_bytes_coached(&sim, scenario, coaching).unwrap();
     let reader = LogReader::from_bytes_named(scenario, bytes).unwrap();
     let model = &sim.model;
     let mut out = String::new();
@@ -360,6 +387,20 @@ fn golden_cucumber_recorded() {
 #[test]
 fn golden_paper_one_stroke() {
     assert_golden("paper_one_stroke.toml");
+}
+
+/// The paper's protocol coached by a script (issue 28): `too_light a_lot` on attempt 1 makes
+/// attempt 2 press 1.1 N instead of 0.8 N; the advice is in the State at every later marker.
+#[test]
+fn golden_paper_one_stroke_coached() {
+    let text = golden_text_coached("paper_one_stroke.toml", Some("too_light.toml"));
+    insta::with_settings!({
+        snapshot_path => "../../golden/snapshots",
+        prepend_module_to_snapshot => false,
+        omit_expression => true,
+    }, {
+        insta::assert_snapshot!("paper_one_stroke__coached_too_light", text);
+    });
 }
 
 #[test]
