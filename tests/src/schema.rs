@@ -1,7 +1,8 @@
 //! Schema versions 3 (issue 18) and 4 (issue 25) change the bytes of the log, not the events;
 //! version 5 (issue 24) adds the camera's heading, which an older log reads as None; version 6
 //! (issue 27) appends the granular contents' events and State fields, which an older log never
-//! has. The golden v2–v5 logs' events, recorded by this build (version 6: zstd chunks, predicted
+//! has; version 7 (issue 28) appends the coach's event and the State's `coach`, which an older
+//! log never has. The golden v2–v6 logs' events, recorded by this build (zstd chunks, predicted
 //! tick channels, snapshots without the demonstration's frames), read back bit for bit and fold to
 //! the same State; a seek to any seq of such a log (from its snapshot, whose frames come back
 //! from the events, through the predicted messages) gives the State of the fold from seq 0; and
@@ -38,8 +39,8 @@ fn as_current(old: &LogReader) -> (Model, LogReader, State) {
 
 #[test]
 fn older_logs_recorded_as_current_hold_the_same_events_and_fold_to_the_same_state() {
-    assert_eq!(SCHEMA_VERSION, 6);
-    for version in [2, 3, 4, 5] {
+    assert_eq!(SCHEMA_VERSION, 7);
+    for version in [2, 3, 4, 5, 6] {
         let old = golden(version);
         assert_eq!(old.run_meta().schema_version, version);
         let (model, new, end_written) = as_current(&old);

@@ -148,8 +148,12 @@ impl Script {
                         bail!("{}: a partial demonstration has no strength", at(s.span()));
                     }
                     let csv = p.get_ref();
-                    let stroke = partial::infer_stroke(sim, csv, &read(csv)?)
-                        .map_err(|err| anyhow!("{}: {err}", at(p.span())))?;
+                    let stroke = partial::infer_stroke(
+                        sim,
+                        csv,
+                        &read(csv).map_err(|err| anyhow!("{}: {err:#}", at(p.span())))?,
+                    )
+                    .map_err(|err| anyhow!("{}: {err}", at(p.span())))?;
                     Advice::PartialDemonstration {
                         path: csv.clone(),
                         frames: stroke.frames,

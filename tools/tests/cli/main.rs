@@ -4,6 +4,7 @@
 
 mod analyze;
 mod bad_input;
+mod coach;
 mod contract;
 mod crash;
 mod export;
