@@ -307,11 +307,11 @@ fn choose_by_method(
     let ChoiceInput { spec, table, s, .. } = *input;
     let n = table.actions.len() as u32;
     match spec.method {
-        Method::Fixed => pick(0, ActionChoice::Fixed, &rng),
+        Method::Fixed => pick(0, ActionChoice::Fixed, rng),
         Method::EpsilonGreedy => {
             if rng.chance(spec.epsilon) {
                 let a = rng.below(n);
-                pick(a, ActionChoice::ExploreRandom, &rng)
+                pick(a, ActionChoice::ExploreRandom, rng)
             } else {
                 let row = &table.q[s as usize];
                 let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -321,39 +321,39 @@ fn choose_by_method(
                 } else {
                     ties[0]
                 };
-                pick(a, ActionChoice::Exploit, &rng)
+                pick(a, ActionChoice::Exploit, rng)
             }
         }
         Method::Paper => {
             if !first_on_vegetable && rng.chance(spec.epsilon) {
                 let a = rng.below(n);
-                pick(a, ActionChoice::ExploreRandom, &rng)
+                pick(a, ActionChoice::ExploreRandom, rng)
             } else {
                 let row = &table.q[s as usize];
                 match best_action_newest(table, s) {
-                    Some(a) if row[a as usize] >= 0.0 => pick(a, ActionChoice::Exploit, &rng),
+                    Some(a) if row[a as usize] >= 0.0 => pick(a, ActionChoice::Exploit, rng),
                     // Every action of the state is penalised: the paper's new action.
                     _ => add(
                         new_force(spec, table, input.history),
                         ActionChoice::ExploreNew,
-                        &rng,
+                        rng,
                     ),
                 }
             }
         }
         Method::PaperEager if first_on_vegetable => {
             let a = best_action_newest(table, s).unwrap_or(0);
-            pick(a, ActionChoice::Exploit, &rng)
+            pick(a, ActionChoice::Exploit, rng)
         }
         Method::PaperEager => {
             if rng.chance(spec.epsilon) {
                 let a = rng.below(n);
-                pick(a, ActionChoice::ExploreRandom, &rng)
+                pick(a, ActionChoice::ExploreRandom, rng)
             } else {
                 add(
                     new_force(spec, table, input.history),
                     ActionChoice::ExploreNew,
-                    &rng,
+                    rng,
                 )
             }
         }
@@ -368,8 +368,8 @@ fn choose_by_method(
                 .iter()
                 .position(|x| (x.target_force_n - f).abs() < 1e-12)
             {
-                Some(a) => pick(a as u32, ActionChoice::Exploit, &rng),
-                None => add(f, ActionChoice::Exploit, &rng),
+                Some(a) => pick(a as u32, ActionChoice::Exploit, rng),
+                None => add(f, ActionChoice::Exploit, rng),
             }
         }
         Method::Signature => {
@@ -387,7 +387,7 @@ fn choose_by_method(
                     } else {
                         ActionChoice::ExploreRandom
                     };
-                    pick(a, c, &rng)
+                    pick(a, c, rng)
                 }
                 signature::SignatureChoice::New(f) => add(f, ActionChoice::ExploreNew, rng),
             }
