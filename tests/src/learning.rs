@@ -61,6 +61,7 @@ fn choice_input<'a>(
         oracle_window_n: None,
         prior: no_prior(),
         advice: &[],
+        slot: 0,
     }
 }
 

@@ -96,6 +96,7 @@ pub(super) fn start_attempt(
         rng_explore_word_pos: p.rng_explore,
         oracle_window_n: oracle,
         advice: &p.coach.advice,
+        slot,
         prior: learn::signature::Prior {
             run: &run,
             resistance_n: &resistance_n,

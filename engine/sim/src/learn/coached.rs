@@ -10,11 +10,13 @@
 //!   of the base, so what the paper's rule reads from Q (penalised or not) stays the robot's.
 //! - **A directional verdict** bounds the force of the cluster's next attempt, whichever
 //!   vegetable it is on ([`steer`]): the method chooses as it would, and the coach's direction
-//!   overrules a choice that does not go far enough its way. `too_light`: at least one
-//!   `force_step_n` (a little ½, a lot 2) above the strongest force the cluster failed with
-//!   short of damage, and below the gentlest force called too hard or seen damaging (halfway to
-//!   it when the step would reach it). `too_hard`: at most between that gentlest force and the
-//!   strongest lighter failure (halfway; a little ¾ of the way up, a lot ¼). An overruled
+//!   overrules a choice that does not go far enough its way. The bounds come from the
+//!   individuals at hand (the advised attempt's vegetable and the next attempt's): another
+//!   individual's gouge is no ceiling for this one. `too_light`: at least one `force_step_n` (a
+//!   little ½, a lot 2) above the advised force and every failure short of damage on them, and
+//!   below the gentlest force called too hard or seen damaging on them (halfway to it when the
+//!   step would reach it). `too_hard`: at most between the advised force and the strongest
+//!   lighter failure on them (halfway; a little ¾ of the way up, a lot ¼). An overruled
 //!   attempt's choice is `ActionChoice::Coached`; its action is the set's own when one has that
 //!   force, else a new one.
 //! - **A partial demonstration** replaces the demonstrated stroke's trajectory (the reducer
@@ -85,6 +87,7 @@ pub fn steer(
     method_force_n: f64,
     advice: &[AdviceGiven],
     cluster_history: &[SelfEvaluation],
+    next_slot: lfd_core::types::Slot,
     step_n: f64,
 ) -> Option<f64> {
     let last = cluster_history.last()?;
@@ -93,16 +96,22 @@ pub fn steer(
         h.damage_seen
             || verdict_on(advice, h.attempt).is_some_and(|(v, _)| v == CoachVerdict::TooHard)
     };
-    // The gentlest force called too hard (or seen damaging) on the cluster.
-    let ceiling = cluster_history
-        .iter()
+    // The bounds come from the individuals at hand: the advised attempt's and the next
+    // attempt's (the same one while a vegetable has strips left). Another individual's too
+    // hard is no ceiling for this one: individuals of a cluster differ.
+    let at_hand = || {
+        cluster_history
+            .iter()
+            .filter(move |h| h.slot == last.slot || h.slot == next_slot)
+    };
+    // The gentlest force called too hard (or seen damaging) on them.
+    let ceiling = at_hand()
         .filter(|h| too_hard(h))
         .map(|h| h.target_force_n)
         .fold(f64::INFINITY, f64::min);
-    // The strongest force that failed short of damage below `below`.
+    // The strongest force that failed short of damage on them, below `below`.
     let floor = |below: f64| {
-        cluster_history
-            .iter()
+        at_hand()
             .filter(|h| !h.goal_reached && !too_hard(h) && h.target_force_n < below)
             .map(|h| h.target_force_n)
             .fold(0.0, f64::max)
@@ -182,13 +191,26 @@ mod tests {
         let h = [eval(1, 0.5, false, false), eval(2, 0.8, false, false)];
         let a = [said(2, CoachVerdict::TooLight, Strength::ALot)];
         // The paper rule's +0.3 N is not far enough for "a lot".
-        let f = steer(1.1, &a, &h, 0.3).unwrap();
+        let f = steer(1.1, &a, &h, 0, 0.3).unwrap();
         assert!((f - 1.4).abs() < 1e-12, "{f}");
         // A method that goes up by more than the coach asks is left alone; one that goes down
         // is brought up.
         let a = [said(2, CoachVerdict::TooLight, Strength::ALittle)];
-        assert_eq!(steer(1.1, &a, &h, 0.3), None);
-        assert!((steer(0.6, &a, &h, 0.3).unwrap() - 0.95).abs() < 1e-12);
+        assert_eq!(steer(1.1, &a, &h, 0, 0.3), None);
+        assert!((steer(0.6, &a, &h, 0, 0.3).unwrap() - 0.95).abs() < 1e-12);
+    }
+
+    #[test]
+    fn another_individuals_too_hard_is_no_ceiling() {
+        // Attempt 1 gouged vegetable 0 at 1.0 N; vegetable 1 was too light at 0.9 N.
+        let mut other = eval(1, 1.0, false, true);
+        other.slot = 0;
+        let mut this = eval(2, 0.9, false, false);
+        this.slot = 1;
+        let h = [other, this];
+        let a = [said(2, CoachVerdict::TooLight, Strength::ALittle)];
+        // Not bisected towards the other individual's 1.0 N: half a step above.
+        assert!((steer(0.9, &a, &h, 1, 0.3).unwrap() - 1.05).abs() < 1e-12);
     }
 
     #[test]
@@ -196,30 +218,30 @@ mod tests {
         let h = [eval(1, 1.2, false, true), eval(2, 0.6, false, false)];
         let a = [said(2, CoachVerdict::TooLight, Strength::ALot)];
         // 0.6 + 0.6 reaches the 1.2 N that damaged: halfway between instead.
-        assert_eq!(steer(0.9, &a, &h, 0.3), None);
-        assert!((steer(1.3, &a, &h, 0.3).unwrap() - 0.9).abs() < 1e-12);
+        assert_eq!(steer(0.9, &a, &h, 0, 0.3), None);
+        assert!((steer(1.3, &a, &h, 0, 0.3).unwrap() - 0.9).abs() < 1e-12);
     }
 
     #[test]
     fn too_hard_goes_between_the_lighter_failure_and_it() {
         let h = [eval(1, 0.5, false, false), eval(2, 1.5, false, true)];
         let a = [said(2, CoachVerdict::TooHard, Strength::Unsaid)];
-        assert!((steer(1.8, &a, &h, 0.3).unwrap() - 1.0).abs() < 1e-12);
+        assert!((steer(1.8, &a, &h, 0, 0.3).unwrap() - 1.0).abs() < 1e-12);
         let a = [said(2, CoachVerdict::TooHard, Strength::ALot)];
-        assert!((steer(1.8, &a, &h, 0.3).unwrap() - 0.75).abs() < 1e-12);
+        assert!((steer(1.8, &a, &h, 0, 0.3).unwrap() - 0.75).abs() < 1e-12);
         // A method that already goes below is left alone.
-        assert_eq!(steer(0.6, &a, &h, 0.3), None);
+        assert_eq!(steer(0.6, &a, &h, 0, 0.3), None);
     }
 
     #[test]
     fn other_verdicts_and_older_advice_leave_the_force_to_the_method() {
         let h = [eval(1, 0.5, false, false), eval(2, 0.8, false, false)];
         let not_peeled = [said(2, CoachVerdict::NotPeeled, Strength::Unsaid)];
-        assert_eq!(steer(0.2, &not_peeled, &h, 0.3), None);
+        assert_eq!(steer(0.2, &not_peeled, &h, 0, 0.3), None);
         // Advice on attempt 1 does not steer the attempt after attempt 2.
         let older = [said(1, CoachVerdict::TooLight, Strength::ALot)];
-        assert_eq!(steer(0.2, &older, &h, 0.3), None);
-        assert_eq!(steer(0.2, &[], &h, 0.3), None);
+        assert_eq!(steer(0.2, &older, &h, 0, 0.3), None);
+        assert_eq!(steer(0.2, &[], &h, 0, 0.3), None);
     }
 
     #[test]

@@ -179,6 +179,8 @@ pub struct ChoiceInput<'a> {
     /// `Method::Oracle` only: the individual's true (engagement, damage) force, N. The executor
     /// fills it for that method alone; every learner gets None.
     pub oracle_window_n: Option<(f64, f64)>,
+    /// The run's slot of the vegetable this attempt is on.
+    pub slot: lfd_core::types::Slot,
     /// What the coach said so far (empty without a coach): a directional verdict on the
     /// cluster's last attempt sets this attempt's force ([`coached`]).
     pub advice: &'a [lfd_core::event::AdviceGiven],
@@ -278,6 +280,7 @@ pub fn choose(input: &ChoiceInput<'_>) -> Result<Choice, LearnError> {
         by_method.target_force_n,
         input.advice,
         input.cluster_history,
+        input.slot,
         spec.force_step_n,
     )
     .filter(|f| learns && f.is_finite() && *f > 0.0);
