@@ -401,10 +401,14 @@ pub(crate) fn encode_v3(after_seq: u64, sim_time_ns: u64, state: &lfd_core::Stat
     })
 }
 
-/// What version 4 wrote for `state`: no frames, no headings.
+/// A frameless snapshot (versions 4–6) of `state` in the old layout `st`.
 #[cfg(test)]
-pub(crate) fn encode_v4(after_seq: u64, sim_time_ns: u64, state: &lfd_core::State) -> Vec<u8> {
-    let mut st = old_state(state, exec_v5(state.exec.clone()), object_v4);
+fn encode_frameless<E: Serialize, O: Serialize>(
+    after_seq: u64,
+    sim_time_ns: u64,
+    state: &lfd_core::State,
+    mut st: StateV4<E, O>,
+) -> Vec<u8> {
     st.demo.frames.clear();
     lfd_core::codec::encode(&SnapshotV4 {
         after_seq,
@@ -412,32 +416,27 @@ pub(crate) fn encode_v4(after_seq: u64, sim_time_ns: u64, state: &lfd_core::Stat
         demo_frames: state.demo.frames.len() as u32,
         state: st,
     })
+}
+
+/// What version 4 wrote for `state`: no frames, no headings.
+#[cfg(test)]
+pub(crate) fn encode_v4(after_seq: u64, sim_time_ns: u64, state: &lfd_core::State) -> Vec<u8> {
+    let st = old_state(state, exec_v5(state.exec.clone()), object_v4);
+    encode_frameless(after_seq, sim_time_ns, state, st)
 }
 
 /// What version 5 wrote for `state`: no frames, no contents.
 #[cfg(test)]
 pub(crate) fn encode_v5(after_seq: u64, sim_time_ns: u64, state: &lfd_core::State) -> Vec<u8> {
-    let mut st = old_state(state, exec_v5(state.exec.clone()), object_v5);
-    st.demo.frames.clear();
-    lfd_core::codec::encode(&SnapshotV4 {
-        after_seq,
-        sim_time_ns,
-        demo_frames: state.demo.frames.len() as u32,
-        state: st,
-    })
+    let st = old_state(state, exec_v5(state.exec.clone()), object_v5);
+    encode_frameless(after_seq, sim_time_ns, state, st)
 }
 
 /// What version 6 wrote for `state`: no frames, no coach.
 #[cfg(test)]
 pub(crate) fn encode_v6(after_seq: u64, sim_time_ns: u64, state: &lfd_core::State) -> Vec<u8> {
-    let mut st = old_state(state, state.exec.clone(), |o| o);
-    st.demo.frames.clear();
-    lfd_core::codec::encode(&SnapshotV4 {
-        after_seq,
-        sim_time_ns,
-        demo_frames: state.demo.frames.len() as u32,
-        state: st,
-    })
+    let st = old_state(state, state.exec.clone(), |o| o);
+    encode_frameless(after_seq, sim_time_ns, state, st)
 }
 
 /// A `/sensor/camera` message as versions 1–4 wrote it.

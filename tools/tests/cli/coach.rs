@@ -194,62 +194,39 @@ fn a_bad_coach_script_exits_2_naming_the_file_and_the_place() {
     );
 }
 
+/// `seeds` on the one-stroke scenario, one seed, with `extra` arguments.
+fn seeds_args(extra: &[&'static str]) -> Vec<&'static str> {
+    let mut v = vec!["seeds", "scenarios/paper_one_stroke.toml", "--seeds", "1"];
+    v.extend_from_slice(extra);
+    v
+}
+
 #[test]
 fn a_bad_coach_spec_or_a_coached_method_without_a_coach_exits_2() {
-    for (args, want) in [
+    let simulate = |coach: &'static str| {
+        vec![
+            "simulate",
+            "scenarios/paper_one_stroke.toml",
+            "--coach",
+            coach,
+        ]
+    };
+    let cases = [
+        (simulate("sim:1.5"), "not an error probability in [0, 1]"),
         (
-            vec![
-                "simulate",
-                "scenarios/paper_one_stroke.toml",
-                "--coach",
-                "sim:1.5",
-            ],
-            "not an error probability in [0, 1]",
-        ),
-        (
-            vec![
-                "simulate",
-                "scenarios/paper_one_stroke.toml",
-                "--coach",
-                "person",
-            ],
+            simulate("person"),
             "expected script:FILE, tty, sim or sim:ERROR",
         ),
         (
-            vec![
-                "seeds",
-                "scenarios/paper_one_stroke.toml",
-                "--seeds",
-                "1",
-                "--methods",
-                "paper+coach",
-            ],
+            seeds_args(&["--methods", "paper+coach"]),
             "method `paper+coach` needs a coach",
         ),
         (
-            vec![
-                "seeds",
-                "scenarios/paper_one_stroke.toml",
-                "--seeds",
-                "1",
-                "--methods",
-                "paper",
-                "--coach",
-                "sim:0.1",
-            ],
+            seeds_args(&["--methods", "paper", "--coach", "sim:0.1"]),
             "no method is coached",
         ),
         (
-            vec![
-                "seeds",
-                "scenarios/paper_one_stroke.toml",
-                "--seeds",
-                "1",
-                "--methods",
-                "paper+coach",
-                "--coach",
-                "tty",
-            ],
+            seeds_args(&["--methods", "paper+coach", "--coach", "tty"]),
             "the terminal coach is simulate's",
         ),
         (
@@ -261,7 +238,8 @@ fn a_bad_coach_spec_or_a_coached_method_without_a_coach_exits_2() {
             ],
             "a run's coach is `--coach SPEC`",
         ),
-    ] {
+    ];
+    for (args, want) in cases {
         let o = bin(args[0], &args[1..]);
         let (_, stderr) = text(&o);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {stderr}");

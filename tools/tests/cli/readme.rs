@@ -1,5 +1,5 @@
 //! The README's walk through a run is a test (issue 19): every command of the `sh` blocks of the
-//! sections "Looking at a run" and "analyze" of README.md, "export" of docs/export.md and "Real
+//! sections "Looking at a run", "analyze" and "Coaching" of README.md, "export" of docs/export.md and "Real
 //! demonstrations" of docs/inference.md runs on the default run, in that order, and must exit 0;
 //! an output block marked `<!-- output of: TOOL ARGS -->` in those files must be exactly what
 //! that command prints. The commands are read from the files themselves, so editing them is
@@ -14,9 +14,10 @@ use super::*;
 
 /// The sections whose commands are checked, in order: the file and the start of the section's
 /// `## ` heading.
-const SECTIONS: [(&str, &str); 4] = [
+const SECTIONS: [(&str, &str); 5] = [
     ("README.md", "## Looking at a run"),
     ("README.md", "## analyze"),
+    ("README.md", "## Coaching"),
     ("docs/export.md", "## export"),
     ("docs/inference.md", "## Real demonstrations"),
 ];
