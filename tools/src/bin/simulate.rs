@@ -1,4 +1,4 @@
-//! `simulate [SCENARIO] [-o run.mcap] [--seed N] [--method M]`: runs the whole pipeline — demonstration,
+//! `simulate [SCENARIO] [-o run.mcap] [--seed N] [--method M] [--coach SPEC]`: runs the whole pipeline — demonstration,
 //! inference, execution, self-evaluation and learning — into an MCAP log, and prints what
 //! happened. A progress bar on a terminal; silent (but for the summary) when piped.
 //!
@@ -80,7 +80,11 @@ struct Progress {
 impl Progress {
     fn new(args: &Args) -> Progress {
         Progress {
-            bar: (!args.quiet && std::io::stderr().is_terminal()).then(progress_bar),
+            // The terminal coach asks on stderr: no bar to draw over its questions.
+            bar: (!args.quiet
+                && std::io::stderr().is_terminal()
+                && args.coach.as_deref() != Some("tty"))
+            .then(progress_bar),
             halt_after_seq: args.halt_after_seq,
         }
     }
