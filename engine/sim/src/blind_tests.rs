@@ -243,15 +243,35 @@ struct Checked {
     /// The poison changed the world's own events somewhere (else it proved nothing).
     world_differs: bool,
     failed_attempts: u32,
+    /// Attempts whose force a coach's direction set.
+    coached_attempts: u32,
 }
 
 /// Runs `sim` to its end, deciding every batch that is not a plain tick, and every
 /// `tick_stride`-th tick, again on the poisoned State; stops at the first leak.
 fn check(sim: &Sim, tick_stride: u64) -> Checked {
+    check_coached(sim, tick_stride, None)
+}
+
+/// [`check`] with a coach asked whenever one is due (its advice is the robot's: not poisoned).
+fn check_coached(
+    sim: &Sim,
+    tick_stride: u64,
+    mut coach: Option<&mut dyn crate::coach::Coach>,
+) -> Checked {
     let mut state = State::initial(&sim.model);
     let mut out = Checked::default();
     let mut ticks = 0u64;
     while !state.finished() {
+        let advice = coach
+            .as_deref_mut()
+            .and_then(|c| crate::coach::ask(sim, &state, c).unwrap_or_else(|e| panic!("{e}")));
+        if let Some(a) = advice {
+            let t = state.sim_time_ns;
+            reduce_next(&sim.model, &mut state, t, Event::AdviceGiven(a))
+                .unwrap_or_else(|e| panic!("{e}"));
+            continue;
+        }
         let batch = decide(sim, &state).unwrap_or_else(|e| panic!("{e}"));
         let tick = matches!(
             batch.first().map(|p| &p.event),
@@ -275,6 +295,10 @@ fn check(sim: &Sim, tick_stride: u64) -> Checked {
         for p in batch {
             if let Event::AttemptEvaluated(a) = &p.event {
                 out.failed_attempts += u32::from(!a.goal_reached);
+            }
+            if let Event::AttemptStarted(a) = &p.event {
+                let coached = a.choice == lfd_core::event::ActionChoice::Coached;
+                out.coached_attempts += u32::from(coached);
             }
             reduce_next(&sim.model, &mut state, p.sim_time_ns, p.event)
                 .unwrap_or_else(|e| panic!("{e}"));
@@ -338,6 +362,47 @@ fn the_scoop_agent_decides_the_same_with_the_rice_poisoned() {
         failed > 0,
         "no attempt failed: the check saw no failure to judge"
     );
+}
+
+/// A coach whose verdicts depend on the attempt's number alone: too light a lot, too hard, not
+/// peeled, good, uneven, in turn.
+struct Cycling;
+
+impl crate::coach::Coach for Cycling {
+    fn advise(
+        &mut self,
+        asked: &crate::coach::Asked<'_>,
+    ) -> Result<lfd_core::event::AdviceGiven, crate::coach::CoachError> {
+        use lfd_core::event::{Advice, CoachSource, CoachVerdict as V, Strength};
+        let n = asked.attempt.attempt;
+        let verdict = [V::TooLight, V::TooHard, V::NotPeeled, V::Good, V::Uneven][n as usize % 5];
+        Ok(lfd_core::event::AdviceGiven {
+            attempt: n,
+            source: CoachSource::Person,
+            advice: Advice::Verdict {
+                verdict,
+                strength: Strength::ALot,
+            },
+        })
+    }
+}
+
+/// A coached agent is as blind as an uncoached one (issue 28): with every verdict in turn
+/// steering the learner, no agent event changes under the poison.
+#[test]
+fn the_coached_agent_decides_the_same_with_the_truth_poisoned() {
+    plant::set(None);
+    for method in [Method::Paper, Method::Signature] {
+        let sim = vegetables(1, method, 8);
+        let c = check_coached(&sim, 97, Some(&mut Cycling));
+        assert_eq!(c.leak, None, "{method:?}");
+        assert!(c.compared > 200 && c.world_differs, "{method:?}: {c:?}");
+        assert!(c.failed_attempts > 0, "{method:?}: no failure to judge");
+        assert!(
+            c.coached_attempts > 0,
+            "{method:?}: the coach never steered: {c:?}"
+        );
+    }
 }
 
 /// Each planted read of the truth is caught by the check above.
