@@ -307,10 +307,15 @@ fn verify(args: &Args, reader: &LogReader, model: &Model) -> anyhow::Result<Vec<
         );
     }
     let sim = run::compile(&reader.sources(), Some(reader.run_meta().seed))?;
-    // A coached run re-simulates from the advice its log holds: no coach is asked.
-    let advice = logged_advice(reader)?;
-    let mut logged = lfd_sim::coach::Logged::new(advice, None);
+    // A coached run re-simulates from the advice its log holds: no coach is asked. (An
+    // uncoached log's events are not read for advice: its run asked none.)
     let coached = !reader.run_meta().coach.is_empty();
+    let advice = if coached {
+        logged_advice(reader)?
+    } else {
+        Vec::new()
+    };
+    let mut logged = lfd_sim::coach::Logged::new(advice, None);
     let coaching = run::Coaching {
         coach: coached.then_some(&mut logged as &mut dyn lfd_sim::coach::Coach),
         meta: reader.run_meta().coach.clone(),
