@@ -18,9 +18,14 @@ pub fn plot(ys: &[f64], target_n: f64, width: usize, height: usize) -> Vec<Strin
             ys[a..b].iter().sum::<f64>() / (b - a) as f64
         })
         .collect();
-    let top = cols.iter().copied().fold(target_n, f64::max).max(1e-9) * 1.1;
-    let level = |v: f64| ((v / top) * height as f64).round() as usize;
-    let target_row = level(target_n);
+    // The axis spans the samples and the target, padded by a tenth: a controlled force varies
+    // little around its target, and an axis from 0 would show a flat block.
+    let hi = cols.iter().copied().fold(target_n, f64::max);
+    let lo = cols.iter().copied().fold(target_n, f64::min);
+    let pad = 0.1 * (hi - lo).max(1e-3);
+    let (bottom, top) = ((lo - pad).max(0.0), hi + pad);
+    let level = |v: f64| (((v - bottom) / (top - bottom)) * height as f64).round() as usize;
+    let target_row = level(target_n).max(1);
     (1..=height)
         .rev()
         .map(|row| {
@@ -28,6 +33,8 @@ pub fn plot(ys: &[f64], target_n: f64, width: usize, height: usize) -> Vec<Strin
                 format!("{top:>5.2} N ┤")
             } else if row == target_row {
                 format!("{target_n:>5.2} N ┤")
+            } else if row == 1 {
+                format!("{bottom:>5.2} N ┤")
             } else {
                 "        │".to_string()
             };

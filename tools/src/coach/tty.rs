@@ -1,6 +1,6 @@
 //! `--coach tty`: the person at the terminal. After each attempt it shows the robot's
-//! self-evaluation (the `analyze` line of the attempt) and the stroke's force as the F/T read
-//! it, as a small plot, and asks for advice: a verdict (`good`, `not peeled`, `too light`,
+//! self-evaluation (the attempt's row of `analyze`, before the reward and the Q update the
+//! advice may change) and the stroke's force as the F/T read it, as a small plot, and asks for advice: a verdict (`good`, `not peeled`, `too light`,
 //! `too hard`, `uneven`) with an optional strength (`a little`, `a lot`), `partial FILE` (a
 //! recorded stroke), or Enter for none. It reads lines from stdin, so a pipe can answer too;
 //! at the end of the input every later attempt gets no advice.
@@ -88,19 +88,39 @@ impl Tty {
         let e = asked.evaluation;
         let out = &mut self.output;
         writeln!(out)?;
+        // The attempt's row of `analyze`, as the robot judged it before any advice (its reward
+        // and Q update come after the advice).
+        let model = &asked.sim.model;
+        let name = model
+            .objects
+            .get(e.vegetable as usize)
+            .map_or("-", |o| o.name.as_str());
         writeln!(
             out,
-            "attempt {} at {:.2} N: the robot sees {} ({}), peeled gain {:.1}%, F/T mean {:.2} N",
+            "  {:>3}  {:<10} {:>2} {:>3} {:>7}  {:>6} {:>6} {:>6}  {:>7} {:>6} {:>7}  {:<10} {:<17}",
+            "#", "vegetable", "cl", "act", "target", "F mean", "F min", "F max", "engaged",
+            "losses", "peeled", "outcome", "reason"
+        )?;
+        writeln!(
+            out,
+            "  {:>3}  {:<10} {:>2} {:>3} {:>5.2} N  {:>6.3} {:>6.3} {:>6.3}  {:>6.0}% {:>6} {:>6.1}%  {:<10} {:<17}",
             e.attempt,
+            name,
+            e.cluster,
+            e.action,
             e.target_force_n,
-            if e.goal_reached {
-                "the goal"
-            } else {
-                "no goal"
-            },
-            e.reason.map_or("reached", |r| r.name()),
+            e.mean_normal_force_n,
+            e.min_normal_force_n,
+            e.max_normal_force_n,
+            100.0 * e.engaged_fraction,
+            e.contact_losses,
             100.0 * e.peeled_fraction_gained,
-            e.mean_normal_force_n
+            if e.goal_reached { "success" } else { "failed" },
+            e.reason.map_or("-", |r| r.name()),
+        )?;
+        writeln!(
+            out,
+            "  the stroke's F/T normal force (N) against its commands:"
         )?;
         for row in super::plot::plot(&self.trace.samples(), e.target_force_n, 60, 8) {
             writeln!(out, "  {row}")?;
