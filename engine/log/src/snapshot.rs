@@ -222,6 +222,6 @@ mod tests {
                 .coach,
             st.coach
         );
-        assert!(decode(6, &now).is_err() || decode(6, &now).unwrap().0.state != st);
+        assert!(decode(6, &now).is_err(), "a version-7 snapshot read as version 6");
     }
 }
