@@ -222,6 +222,9 @@ mod tests {
                 .coach,
             st.coach
         );
-        assert!(decode(6, &now).is_err(), "a version-7 snapshot read as version 6");
+        assert!(
+            decode(6, &now).is_err(),
+            "a version-7 snapshot read as version 6"
+        );
     }
 }
