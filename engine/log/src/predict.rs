@@ -89,9 +89,16 @@ pub(crate) fn write(
         let hi = pair.get(1).map_or(0, |r| width(*r));
         out.push((width(pair[0]) | hi << 4) as u8);
     }
+    // Each residual is stored as a whole 8-byte word and the end moved on by its width: a copy
+    // of a variable width is a call to memmove per word (6.8% of the writer thread). The
+    // slack of the last word is cut off below.
+    let mut end = out.len();
+    out.resize(end + 8 * scratch.len() + 8, 0);
     for r in scratch.iter() {
-        out.extend_from_slice(&r.to_le_bytes()[..width(*r)]);
+        out[end..end + 8].copy_from_slice(&r.to_le_bytes());
+        end += width(*r);
     }
+    out.truncate(end);
     out.extend(
         units
             .single
