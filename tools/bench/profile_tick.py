@@ -19,7 +19,7 @@ PARTS = [
     ("  world tick", "world/tick.rs", "lfd_sim::world::tick::tick"),
     ("    integrator (ABA and its step)", "dynamics/integrator.rs", "lfd_sim::dynamics::integrator::step"),
     ("    camera frame (30 Hz)", "world/sensors.rs", "lfd_sim::world::sensors::camera_frame"),
-    ("reduce (every event folded)", "core/src/reduce.rs", "lfd_core::reduce::reduce_next"),
+    ("reduce (every event folded)", "core/src/reduce.rs", "lfd_core::reduce::reduce"),
     ("recorder (events to the writer)", "log/src/writer.rs", "lfd_log::writer::Recorder<W>::record"),
     ("by kind, wherever called:", None, None),
     ("  ABA", "dynamics/aba.rs", "lfd_sim::dynamics::aba::aba_impl"),

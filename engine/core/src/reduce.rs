@@ -58,6 +58,9 @@ pub fn reduce_next(
 }
 
 /// Folds `env` into `state`.
+// Out of line so a profile can tell it from its callers (tools/bench/profile_tick.sh); one call
+// per event.
+#[inline(never)]
 pub fn reduce(model: &Model, state: &mut State, env: &Envelope) -> Result<(), ReduceError> {
     let fail = |message: String| ReduceError {
         seq: env.seq,

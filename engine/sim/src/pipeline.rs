@@ -12,8 +12,7 @@
 use lfd_core::event::{DemoStarted, RunStarted};
 use lfd_core::state::Phase;
 use lfd_core::{
-    reduce_next, Envelope, Event, Model, Proposed, ReduceError, State, ENGINE_VERSION,
-    SCHEMA_VERSION,
+    reduce, Envelope, Event, Model, Proposed, ReduceError, State, ENGINE_VERSION, SCHEMA_VERSION,
 };
 
 use crate::demo::{DemoError, DemoPlan};
@@ -293,11 +292,16 @@ where
             if state.next_seq() >= MAX_EVENTS {
                 return Err(RunError::TooLong(MAX_EVENTS));
             }
-            let env = reduce_next(&sim.model, state, p.sim_time_ns, p.event).map_err(|source| {
-                RunError::Reduce {
-                    seed: state.seed,
-                    source,
-                }
+            // The envelope is built here and folded by reference (`reduce_next` would return it
+            // by value: one more copy of a 448-byte value per event).
+            let env = Envelope {
+                seq: state.next_seq(),
+                sim_time_ns: p.sim_time_ns,
+                event: p.event,
+            };
+            reduce(&sim.model, state, &env).map_err(|source| RunError::Reduce {
+                seed: state.seed,
+                source,
             })?;
             sink(&env, state).map_err(RunError::Sink)?;
         }

@@ -12,10 +12,12 @@ pub(super) struct Batch<'o> {
 }
 
 impl Batch<'_> {
+    #[inline]
     pub(super) fn push(&mut self, event: Event) {
         self.push_at(self.now, event);
     }
 
+    #[inline]
     pub(super) fn push_at(&mut self, sim_time_ns: u64, event: Event) {
         self.out.push(Proposed { sim_time_ns, event });
     }

@@ -15,6 +15,9 @@ use crate::world;
 
 /// Pushes the running skill `skill`'s end or one tick; Err (the `RunFinished`'s reason) when the skill
 /// has no policy step.
+// Out of line so a profile can tell the executor's tick from the batches around it
+// (tools/bench/profile_tick.sh); one call per tick.
+#[inline(never)]
 pub(super) fn tick(
     model: &Model,
     house: super::House<'_>,
@@ -39,8 +42,6 @@ pub(super) fn tick(
     let facts = world::tick(house.world, model, state, &cmd.tau_nm, cmd.hand_closed);
     let t = state.sim_time_ns + TICK_NS;
     batch.push_at(t, Event::SkillCommanded(cmd));
-    for event in facts.into_events() {
-        batch.push_at(t, event);
-    }
+    facts.push_events(|event| batch.push_at(t, event));
     Ok(())
 }

@@ -63,16 +63,27 @@ pub struct TickFacts {
 impl TickFacts {
     /// The tick's events in their fixed order.
     pub fn events(self) -> Vec<Event> {
-        self.into_events().collect()
+        let mut out = Vec::new();
+        self.push_events(|e| out.push(e));
+        out
     }
 
-    /// [`TickFacts::events`] one by one, without collecting them (the tick loop's way).
-    pub fn into_events(self) -> impl Iterator<Item = Event> {
-        std::iter::once(Event::WorldStepped(self.stepped))
-            .chain(self.changes.into_iter().map(Event::ObjectChanged))
-            .chain(std::iter::once(Event::WrenchSampled(self.wrench)))
-            .chain(self.camera.map(Event::ScenePerceived))
-            .chain(self.contents.map(Event::ContentsPerceived))
+    /// [`TickFacts::events`] one by one, without collecting them (the tick loop's way). A
+    /// callback, not an iterator: a chain of iterators passes each 432-byte event up through
+    /// every link of the chain, a copy per link.
+    #[inline]
+    pub fn push_events(self, mut push: impl FnMut(Event)) {
+        push(Event::WorldStepped(self.stepped));
+        for change in self.changes {
+            push(Event::ObjectChanged(change));
+        }
+        push(Event::WrenchSampled(self.wrench));
+        if let Some(camera) = self.camera {
+            push(Event::ScenePerceived(camera));
+        }
+        if let Some(contents) = self.contents {
+            push(Event::ContentsPerceived(contents));
+        }
     }
 }
 
