@@ -16,6 +16,7 @@ pub mod replay;
 pub mod resume;
 mod snapshot;
 pub mod sources;
+mod syncer;
 pub mod writer;
 
 #[cfg(test)]

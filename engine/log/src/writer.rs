@@ -24,6 +24,7 @@ use mcap::records::{MessageHeader, Metadata};
 use crate::compact::Compactor;
 use crate::error::{LogError, Place};
 use crate::meta::{RunMeta, Toc, RUN_METADATA, TOC_METADATA};
+use crate::syncer::Syncer;
 
 /// Target uncompressed size of a chunk.
 pub const CHUNK_SIZE_BYTES: u64 = 1024 * 1024;
@@ -662,6 +663,8 @@ pub struct Recorder<W: Write + Seek + Send + 'static> {
     snapshot_second: u64,
     /// Whole second of sim time of the last flush (0 before the first).
     flush_second: u64,
+    /// Syncs a log file to disk in the background at every flush (files only).
+    syncer: Option<Syncer>,
 }
 
 impl<W: Write + Seek + Send + 'static> std::fmt::Debug for Recorder<W> {
@@ -676,17 +679,24 @@ impl<W: Write + Seek + Send + 'static> std::fmt::Debug for Recorder<W> {
 impl Recorder<BufWriter<File>> {
     /// A recorder writing the log file at `path`.
     pub fn create(path: &Path, sources: &Sources, run: &RunMeta) -> Result<Self, LogError> {
-        Ok(Recorder::new(LogWriter::create(path, sources, run)?))
+        let mut recorder = Recorder::new(LogWriter::create(path, sources, run)?);
+        recorder.syncer = Syncer::spawn(path);
+        Ok(recorder)
     }
 
-    /// [`Recorder::finish`], then the file is flushed and synced to disk.
-    pub fn finish_file(self) -> Result<(), LogError> {
+    /// [`Recorder::finish`], then the file is flushed and synced to disk (the background
+    /// syncs of the run left only its last chunks to sync; an error they met is this call's).
+    pub fn finish_file(mut self) -> Result<(), LogError> {
         let name = self.writer.name.clone();
         let io = |what: &str| LogError::io(&name, what);
+        let syncer = self.syncer.take();
         let buffered = self.finish()?;
         let file = buffered
             .into_inner()
             .map_err(|e| io("flushing the log")(e.into_error()))?;
+        if let Some(e) = syncer.and_then(Syncer::finish) {
+            return Err(io("syncing the log to disk")(e));
+        }
         file.sync_all().map_err(io("syncing the log to disk"))
     }
 }
@@ -706,6 +716,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             toc: Toc::default(),
             snapshot_second: 0,
             flush_second: 0,
+            syncer: None,
         }
     }
 
@@ -752,6 +763,9 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             self.writer.flush()?;
             self.flush_second = second;
             done.flushed = true;
+            if let Some(s) = &self.syncer {
+                s.poke();
+            }
         }
         if snapshot {
             self.writer
