@@ -75,7 +75,9 @@ for sc in cucumber vegetables; do
   l=$(load)
   for i in 1 2 3; do
     for bu in $BUILDS; do
-      # "log: PATH — N events, X MiB, S s simulated in W s (F× real time)"
+      # "log: PATH — N events, X MiB, S s simulated in W s (F× real time)". A fresh output
+      # each time (tools/bench/vs_mujoco.sh says why).
+      rm -f "$TMP/$sc.$bu.mcap"
       { time "$(bin_of $bu)" "scenarios/$sc.toml" -o "$TMP/$sc.$bu.mcap" | grep '^log:' > "$TMP/$sc.$bu.line$i"; } 2> "$TMP/$sc.$bu.time$i"
     done
   done
