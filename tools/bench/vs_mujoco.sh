@@ -8,6 +8,8 @@
 #
 # Usage: tools/bench/vs_mujoco.sh [SCENARIO ...]   (default scenarios/cucumber.toml
 #   scenarios/vegetables.toml; needs the release build: cargo build --release -p lfd-tools)
+# With LFD_BENCH_BASELINE=<another build's simulate>, each round also runs that build (this,
+# baseline, MuJoCo, in turn), and a line per scenario gives this build's time against it.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 cd "$here/../.."
@@ -21,19 +23,25 @@ tmp="$(mktemp -d /tmp/lfd-vs-mujoco.XXXXXX)"
 trap 'rm -rf "$tmp"' EXIT
 [ "$#" -gt 0 ] || set -- scenarios/cucumber.toml scenarios/vegetables.toml
 now() { date +%s.%N; }
+# timed SIMULATE BEST: runs SIMULATE on $sc into $tmp/run.mcap and prints min(BEST, its wall
+# time). A fresh output each time: replacing the last run's log frees its blocks inside the
+# rename (12–15 ms for 22 MiB on this machine's ext4 with online discard), a cost of the
+# benchmark's housekeeping, not of the run.
+timed() {
+  rm -f "$tmp/run.mcap"
+  local t0 t1
+  t0=$(now)
+  "$1" -q "$sc" -o "$tmp/run.mcap"
+  t1=$(now)
+  awk -v a="$t0" -v b="$t1" -v best="$2" 'BEGIN { w = b - a; print (best == "" || w < best) ? w : best }'
+}
 for sc in "$@"; do
   best=""
+  base=""
   mj=""
   for _ in 1 2 3; do
-    # A fresh output: replacing the last run's log frees its blocks inside the rename (12–15 ms
-    # for 22 MiB on this machine's ext4 with online discard), a cost of the benchmark's
-    # housekeeping, not of the run.
-    rm -f "$tmp/run.mcap"
-    t0=$(now)
-    "$bin/simulate" -q "$sc" -o "$tmp/run.mcap"
-    t1=$(now)
-    wall=$(awk -v a="$t0" -v b="$t1" 'BEGIN { print b - a }')
-    best=$(awk -v w="$wall" -v b="$best" 'BEGIN { print (b == "" || w < b) ? w : b }')
+    best=$(timed "$bin/simulate" "$best")
+    [ -z "${LFD_BENCH_BASELINE:-}" ] || base=$(timed "$LFD_BENCH_BASELINE" "$base")
     sim_s=$("$bin/replay" "$tmp/run.mcap" | sed -n 's/.*run time \([0-9.]*\) s.*/\1/p' | head -n 1)
     line=$("$venv/bin/python" tools/bench/mujoco_step.py "$urdf" "$sim_s" 1)
     w=$(echo "$line" | sed -n 's/.* in \([0-9.]*\) s .*/\1/p')
@@ -41,6 +49,9 @@ for sc in "$@"; do
   done
   awk -v sc="$sc" -v s="$sim_s" -v w="$best" -v m="$mj" -v l="$(cut -d' ' -f1-3 /proc/loadavg)" -v v="$line" 'BEGIN {
     printf "%s: %.3f s simulated; simulate (full logging, to disk) %.3f s = %.0fx real time; MuJoCo bare mj_step %.3f s = %.0fx; simulate / MuJoCo = %.2f (best of 3 each, alternating; load %s)\n", sc, s, w, s / w, m, s / m, m / w, l
+  }'
+  [ -z "$base" ] || awk -v sc="$sc" -v s="$sim_s" -v w="$best" -v b="$base" -v bb="$LFD_BENCH_BASELINE" 'BEGIN {
+    printf "%s: baseline %s %.3f s = %.0fx real time; this build / baseline = %.2fx the speed (best of 3 each, alternating)\n", sc, bb, b, s / b, b / w
   }'
 done
 echo "($line)"
