@@ -726,6 +726,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     }
 
     /// Appends `env`; `state_after` is the state after reducing it (snapshots are taken of it).
+    #[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
     pub fn record(&mut self, env: &Envelope, state_after: &State) -> Result<Recorded, LogError> {
         let usage = |what: String| LogError::Usage {
             file: self.writer.name.clone(),

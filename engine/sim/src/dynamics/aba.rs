@@ -18,7 +18,7 @@
 use super::chain::{Arm, DOF};
 use super::spatial::{ArticulatedInertia, ExternalWrench, Force, Motion};
 
-#[inline]
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); one call a tick.
 fn aba_impl(
     model: &Arm,
     q: &[f64; DOF],

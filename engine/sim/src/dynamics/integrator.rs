@@ -64,6 +64,7 @@ pub struct StepResult {
 
 /// Advances the arm by `dt_s` seconds (1 ms in the simulator); see the module doc for the
 /// order of operations. `ext_wrench` is the contact wrench on the tip body, root frame.
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
 pub fn step(
     model: &Arm,
     state: &ArmState,

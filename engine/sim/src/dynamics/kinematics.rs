@@ -191,6 +191,7 @@ impl Arm {
 
     /// [`Arm::fk_tip`] and [`Arm::jacobian`] from one forward-kinematics pass (the
     /// same numbers, bit for bit, as the two calls).
+    #[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
     pub fn tip_and_jacobian(
         &self,
         q: &[f64; DOF],
@@ -203,6 +204,7 @@ impl Arm {
 
     /// [`Arm::tip_and_jacobian`] at two points from one forward-kinematics pass (each
     /// Jacobian the same, bit for bit, as its own call).
+    #[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
     pub fn tip_and_jacobians(
         &self,
         q: &[f64; DOF],

@@ -104,6 +104,7 @@ impl Arm {
     /// `M(q)·q̈ + g(q)` (N·m): inverse dynamics at rest, without forming `M` (a controller's
     /// inertia-scaled PD plus gravity compensation in one pass, ≈ 40% of a CRBA and an RNEA).
     /// The velocity terms of [`Arm::rnea`] are left out, not multiplied by zero.
+    #[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
     pub fn inertia_gravity_torque(&self, q: &[f64; DOF], qdd: &[f64; DOF]) -> [f64; DOF] {
         let x = self.xforms(q);
         let mut f = [Force::ZERO; DOF];

@@ -45,6 +45,7 @@ pub fn command(
 
 /// The command of one tick, as a sequence of named steps: the phase and the law, what the F/T
 /// senses along the law's normal, the law's tool set-point, the joint set-point, the torque.
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
 pub(crate) fn command_in(ctx: &SkillContext<'_>) -> SkillCommanded {
     let p = ctx.p;
     let prev = p.exec.last_command.as_ref();

@@ -68,6 +68,7 @@ impl ArmKinematics {
 }
 
 /// The context of the running skill (None when no skill runs or the policy is missing).
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
 pub fn context<'a>(
     model: &'a Model,
     kn: &'a Knowledge,

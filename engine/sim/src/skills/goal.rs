@@ -42,6 +42,7 @@ pub fn goal(
 
 /// The goal check of one tick: the timeouts, then the running skill's own condition against the
 /// law its last command ran.
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
 pub(crate) fn goal_in(ctx: &SkillContext<'_>) -> Option<SkillOutcome> {
     if timed_out(ctx) {
         // A grasp that times out never reached the grasp force: the hand did not achieve it.

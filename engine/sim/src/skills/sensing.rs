@@ -179,6 +179,7 @@ pub(crate) struct ArmNow<'k> {
 /// Senses the contact along `n` from the F/T reading, with the contact hysteresis and the
 /// contact-loss count carried from the last command; `stroke_object` is the object of the
 /// skill's stroke (its database cutting values tell engagement).
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
 pub(crate) fn sense_contact(
     kn: &Knowledge,
     p: &Percepts<'_>,

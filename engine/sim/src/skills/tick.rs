@@ -27,6 +27,7 @@ pub enum SkillTick {
 }
 
 /// See [`SkillTick`].
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); one call a tick.
 pub fn goal_or_command(
     model: &Model,
     kn: &Knowledge,

@@ -262,6 +262,7 @@ fn nearest_tool_m(
 
 /// The camera frame `state.exec.camera_frames`, seen after this tick's changes `fresh`.
 /// `positions` gives every object's centroid after the tick (held objects move with the hand).
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); a few calls a tick.
 pub fn camera_frame(
     wm: &World,
     model: &Model,

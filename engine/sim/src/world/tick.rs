@@ -188,6 +188,7 @@ struct Touch<'a> {
 
 /// One world tick (1 ms) from `state` with the controller's torque `tau_cmd` and hand command
 /// `hand_closed` (true = close/keep closed). See the module doc for the order.
+#[inline(never)] // Its own entry in a profile (tools/bench/profile_tick.sh); one call a tick.
 pub fn tick(
     wm: &World,
     model: &Model,
