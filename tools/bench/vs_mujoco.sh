@@ -28,7 +28,7 @@ now() { date +%s.%N; }
 runs="${LFD_BENCH_RUNS:-3}"
 # timed SIMULATE BEST: runs SIMULATE on $sc into $tmp/run.mcap and prints min(BEST, its wall
 # time). A fresh output each time: replacing the last run's log frees its blocks inside the
-# rename (12–15 ms for 22 MiB on this machine's ext4 with online discard), a cost of the
+# rename (14–19 ms for 22 MiB, tools/bench/fsync_cost.sh, on this machine's ext4 with online discard), a cost of the
 # benchmark's housekeeping, not of the run.
 timed() {
   rm -f "$tmp/run.mcap"
