@@ -90,7 +90,7 @@ pub(crate) fn write(
         out.push((width(pair[0]) | hi << 4) as u8);
     }
     // Each residual is stored as a whole 8-byte word and the end moved on by its width: a copy
-    // of a variable width is a call to memmove per word (6.8% of the writer thread). The
+    // of a variable width is a call to memmove per word (3% of the writer thread). The
     // slack of the last word is cut off below.
     let mut end = out.len();
     out.resize(end + 8 * scratch.len() + 8, 0);
